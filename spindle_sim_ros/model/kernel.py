@@ -1,0 +1,318 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The per-step integrator: Newmark average acceleration, compiled with numba.
+
+This module is the only compiled code of the package. Each kernel is
+written once as plain Python (``*_py``, the reference twin, which a test
+runs against the compiled one) and compiled with ``numba.njit`` when numba
+imports; without numba the twins are used, about 100 times slower.
+
+Formulation (see README, "Model"): the rigid rotation of the drive follows
+eq. 22 with the equivalent inertia J, integrated with the trapezoidal rule
+(Newmark average acceleration on one DOF) and a fixed number of
+fixed-point iterations for the speed-dependent torques. The 8-DOF elastic
+motion ``u`` about that rotation obeys eq. 11,
+``M u'' + C(t) u' + K(t) u = P F(t)``, where ``P`` removes from the applied
+torques the share that accelerates the whole train rigidly (that share
+drives eq. 22), so ``u`` carries vibration only. ``K(t) = K0 + k_e(t) g g^T``
+and ``C(t) = beta K(t)``: the effective Newmark matrix is a constant plus a
+rank-one term, solved by Sherman-Morrison with a precomputed inverse, which
+makes a step cost two 8x8 products instead of a factorisation.
+"""
+
+import types
+
+import numpy as np
+
+from .drive import load_torque, mesh_stiffness, motor_torque
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - numba is a declared dependency
+    numba = None
+
+# parameter vector layout
+(P_DT, P_NOVER, P_ITER, P_Z1, P_KS, P_KD, P_EPS, P_TRANS, P_BETA, P_RHO,
+ P_JEQ, P_TB, P_SB, P_A, P_B, P_H1, P_REV, P_RB1, P_RB2) = range(19)
+N_PARAMS = 19
+# command vector layout
+(C_MOTOR_ON, C_OMEGA_SYNC, C_EXTRA_TORQUE, C_FORCE_X, C_FORCE_Y) = range(5)
+N_COMMANDS = 5
+# state vector layout: rigid angle, speed, acceleration; u, v, a (8 each);
+# motor torque, load torque and mesh stiffness at the current time
+X_PHI, X_OMEGA, X_ALPHA = 0, 1, 2
+X_U, X_V, X_A = 3, 11, 19
+X_CM, X_TL, X_KE = 27, 28, 29
+N_STATE = 30
+
+# K0 couples only these pairs of DOFs (shaft torsion, bearing x-y), so K0
+# and the Newmark matrix a0 M + s K0 are block diagonal in 2x2 blocks
+BLOCK_PAIRS = ((0, 3), (1, 2), (4, 7), (5, 6))
+
+CHANNELS = ('motor_speed', 'spindle_speed', 'motor_angle', 'spindle_angle',
+            'motor_torque', 'load_torque', 'mesh_stiffness', 'mesh_force',
+            'transmission_error', 'rb1_x', 'rb1_y', 'rb2_x', 'rb2_y',
+            'rb1_ax', 'rb1_ay', 'rb2_ax', 'rb2_ay')
+N_CHANNELS = len(CHANNELS)
+
+
+def block_product_py(mat, vec, out):
+    """Set ``out = mat @ vec`` for a matrix with the BLOCK_PAIRS pattern."""
+    for n in range(4):
+        i = BLOCK_PAIRS[n][0]
+        j = BLOCK_PAIRS[n][1]
+        out[i] = mat[i, i] * vec[i] + mat[i, j] * vec[j]
+        out[j] = mat[j, i] * vec[i] + mat[j, j] * vec[j]
+
+
+def drive_torques_py(omega, p, cmd):
+    """Return (motor torque, load torque) at a motor speed, N m."""
+    cm = 0.0
+    if cmd[C_MOTOR_ON] > 0.5:
+        cm = motor_torque(omega, cmd[C_OMEGA_SYNC], p[P_TB], p[P_SB],
+                          p[P_A], p[P_B])
+    tl = load_torque(p[P_RHO] * omega, p[P_H1], cmd[C_EXTRA_TORQUE],
+                     p[P_REV])
+    return cm, tl
+
+
+def elastic_force_py(cm, tl, cmd, r, mr_over_jr, f):
+    """
+    Fill ``f`` with the projected applied forces P F (eq. 15).
+
+    F holds the motor torque on th11, the cutting forces on x2, y2 and the
+    load torque on th22 (positive: it opposes the negative wheel rotation).
+    """
+    for i in range(8):
+        f[i] = 0.0
+    f[0] = cm
+    f[5] = cmd[C_FORCE_X]
+    f[6] = cmd[C_FORCE_Y]
+    f[7] = tl
+    rf = 0.0
+    for i in range(8):
+        rf += r[i] * f[i]
+    for i in range(8):
+        f[i] -= mr_over_jr[i] * rf
+
+
+def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x):
+    """
+    Make the accelerations of state ``x`` satisfy the equations of motion.
+
+    Called when the commands change between blocks, so a step in a
+    command is a step at the block boundary rather than a ramp over the
+    first internal step (which would cost the integrator its order).
+    """
+    omega = x[X_OMEGA]
+    cm, tl = drive_torques(omega, p, cmd)
+    x[X_CM] = cm
+    x[X_TL] = tl
+    x[X_ALPHA] = (cm - p[P_RHO] * tl) / p[P_JEQ]
+    ke = mesh_stiffness(x[X_PHI], p[P_Z1], p[P_KS], p[P_KD], p[P_EPS],
+                        p[P_TRANS])
+    x[X_KE] = ke
+    f = np.zeros(8)
+    elastic_force(cm, tl, cmd, r, mr_over_jr, f)
+    beta = p[P_BETA]
+    y = np.zeros(8)
+    gy = 0.0
+    for i in range(8):
+        y[i] = x[X_U + i] + beta * x[X_V + i]
+        gy += g[i] * y[i]
+    ky = np.zeros(8)
+    block_product(k0, y, ky)
+    for i in range(8):
+        x[X_A + i] = (f[i] - ky[i] - ke * gy * g[i]) / mass[i]
+
+
+def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
+               x, out):
+    """
+    Advance state ``x`` by ``n_samples`` DAQ samples, writing ``out``.
+
+    Parameters
+    ----------
+    n_samples : int
+        Samples to produce; each is ``p[P_NOVER]`` internal steps.
+    p : ndarray, shape (N_PARAMS,)
+        Model constants (layout ``P_*``).
+    cmd : ndarray, shape (N_COMMANDS,)
+        Commands held constant over the block (layout ``C_*``).
+    mass, k0, g, r : ndarray
+        Structure: diag(M), K0, mesh vector, rigid mode.
+    mr_over_jr : ndarray, shape (8,)
+        M r / (r^T M r), the rigid share of a generalised force.
+    ainv, w, gw : ndarray, ndarray, float
+        (a0 M + (1 + a1 beta) K0)^-1, ainv g and g . w.
+    x : ndarray, shape (N_STATE,)
+        State at the first sample's time; updated in place to the time
+        after the last sample.
+    out : ndarray, shape (n_samples, N_CHANNELS)
+        Signals at the sample times, SI units (see ``CHANNELS``).
+
+    """
+    dt = p[P_DT]
+    n_over = int(p[P_NOVER])
+    n_iter = int(p[P_ITER])
+    beta = p[P_BETA]
+    rho = p[P_RHO]
+    jeq = p[P_JEQ]
+    a0 = 4.0 / (dt * dt)
+    a1 = 2.0 / dt
+    a2 = 4.0 / dt
+    s_fac = 1.0 + a1 * beta
+    u = x[X_U:X_U + 8].copy()
+    v = x[X_V:X_V + 8].copy()
+    acc = x[X_A:X_A + 8].copy()
+    phi = x[X_PHI]
+    om = x[X_OMEGA]
+    al = x[X_ALPHA]
+    cm = x[X_CM]
+    tl = x[X_TL]
+    ke = x[X_KE]
+    f = np.zeros(8)
+    y = np.zeros(8)
+    b = np.zeros(8)
+    xs = np.zeros(8)
+    for k in range(n_samples):
+        lam = 0.0
+        lam_dot = 0.0
+        for i in range(8):
+            lam += g[i] * u[i]
+            lam_dot += g[i] * v[i]
+        out[k, 0] = om + v[0]
+        out[k, 1] = rho * om - v[7]
+        out[k, 2] = phi + u[0]
+        out[k, 3] = rho * phi - u[7]
+        out[k, 4] = cm
+        out[k, 5] = tl
+        out[k, 6] = ke
+        out[k, 7] = ke * (lam + beta * lam_dot)
+        out[k, 8] = p[P_RB1] * u[3] + p[P_RB2] * u[4]
+        out[k, 9] = u[1]
+        out[k, 10] = u[2]
+        out[k, 11] = u[5]
+        out[k, 12] = u[6]
+        out[k, 13] = acc[1]
+        out[k, 14] = acc[2]
+        out[k, 15] = acc[5]
+        out[k, 16] = acc[6]
+        # rigid rotation, eq. 22, over one sample interval h: linear
+        # acceleration in time (exact integral), fixed-point iteration for
+        # the speed-dependent torques; it changes slowly enough that one
+        # update per sample keeps it well inside the elastic step's error
+        h = n_over * dt
+        al_new = al
+        cm_new = cm
+        tl_new = tl
+        for _it in range(n_iter):
+            cm_new, tl_new = drive_torques(om + 0.5 * h * (al + al_new), p,
+                                           cmd)
+            al_new = (cm_new - rho * tl_new) / jeq
+        phi0 = phi
+        om0 = om
+        al0 = al
+        cm0 = cm
+        tl0 = tl
+        for step in range(1, n_over + 1):
+            tau = step * dt
+            theta = step / n_over
+            phi = phi0 + om0 * tau + 0.5 * al0 * tau * tau + \
+                (al_new - al0) * tau * tau * tau / (6.0 * h)
+            cm = cm0 + theta * (cm_new - cm0)
+            tl = tl0 + theta * (tl_new - tl0)
+            ke = mesh_stiffness(phi, p[P_Z1], p[P_KS], p[P_KD], p[P_EPS],
+                                p[P_TRANS])
+            elastic_force(cm, tl, cmd, r, mr_over_jr, f)
+            # right-hand side of Newmark (gamma = 1/2, beta_N = 1/4) with
+            # C = beta K(t): f + M (a0 u + a2 v + a) + beta K (a1 u + v)
+            gy = 0.0
+            for i in range(8):
+                y[i] = a1 * u[i] + v[i]
+                gy += g[i] * y[i]
+            block_product(k0, y, b)
+            for i in range(8):
+                b[i] = f[i] + mass[i] * (a0 * u[i] + a2 * v[i] + acc[i]) \
+                    + beta * (b[i] + ke * gy * g[i])
+            # (A + s g g^T)^-1 b by Sherman-Morrison; A is block diagonal
+            block_product(ainv, b, xs)
+            gx = 0.0
+            for i in range(8):
+                gx += g[i] * xs[i]
+            s_mesh = s_fac * ke
+            corr = s_mesh * gx / (1.0 + s_mesh * gw)
+            for i in range(8):
+                un = xs[i] - corr * w[i]
+                an = a0 * (un - u[i]) - a2 * v[i] - acc[i]
+                v[i] += 0.5 * dt * (acc[i] + an)
+                u[i] = un
+                acc[i] = an
+        om = om0 + 0.5 * h * (al0 + al_new)
+        al = al_new
+    x[X_PHI] = phi
+    x[X_OMEGA] = om
+    x[X_ALPHA] = al
+    x[X_CM] = cm
+    x[X_TL] = tl
+    x[X_KE] = ke
+    for i in range(8):
+        x[X_U + i] = u[i]
+        x[X_V + i] = v[i]
+        x[X_A + i] = acc[i]
+
+
+# Plain-Python twins: the module-level names the *_py kernels call.
+drive_torques = drive_torques_py
+elastic_force = elastic_force_py
+block_product = block_product_py
+
+
+def _compile():
+    """
+    Return numba-compiled copies of the kernels.
+
+    Each plain function is cloned with a namespace in which the helpers it
+    calls are their compiled versions, then compiled; the plain functions
+    stay untouched as the reference twins.
+    """
+    namespace = dict(globals())
+
+    def jit(fn):
+        clone = types.FunctionType(fn.__code__, namespace, fn.__name__,
+                                   fn.__defaults__, fn.__closure__)
+        clone.__qualname__ = fn.__qualname__
+        clone.__module__ = fn.__module__
+        return numba.njit(cache=True, nogil=True, fastmath=True)(clone)
+
+    for name, fn in (('motor_torque', motor_torque),
+                     ('load_torque', load_torque),
+                     ('mesh_stiffness', mesh_stiffness)):
+        # leaf functions keep their own module's namespace
+        namespace[name] = numba.njit(cache=True, nogil=True)(fn)
+    for name, fn in (('drive_torques', drive_torques_py),
+                     ('elastic_force', elastic_force_py),
+                     ('block_product', block_product_py)):
+        namespace[name] = jit(fn)
+    return jit(advance_py), jit(consistent_state_py)
+
+
+if numba is not None:
+    advance, consistent_state = _compile()
+    COMPILED = True
+else:  # pragma: no cover - numba is a declared dependency
+    advance, consistent_state = advance_py, consistent_state_py
+    COMPILED = False

@@ -1,0 +1,460 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Parameters of the spindle model: one frozen dataclass per component.
+
+Every field carries its unit, a description, its default and its bounds in
+the dataclass field metadata. That single definition feeds the ROS
+parameter declarations of the node, the YAML loader, the ``--set``
+overrides of the command-line tools and validation.
+
+Parameter names are ``<component>.<field>``, e.g. ``motor.supply_frequency``.
+
+Defaults are the paper's Tables 1-2 where it gives a value; the values it
+does not give (bearing Hertz constants and clearances, mesh stiffness, J11,
+the equivalent motor inertia J of eq. 18, the pump coefficient h1, damping,
+the cutting coefficients) are calibrated, and each says how in its
+description (see also :mod:`spindle_sim_ros.model.calibration`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Dict, Iterable, Iterator, Mapping, Tuple
+
+
+class ParameterError(ValueError):
+    """A parameter value that is not allowed; the message is one line."""
+
+    def __init__(self, name: str, value: Any, reason: str):
+        self.name = name
+        self.value = value
+        self.reason = reason
+        super().__init__(f'parameter {name}={value!r}: {reason}')
+
+
+def spec(default, units: str, description: str, lo=None, hi=None,
+         runtime: bool = False, lo_open: bool = False):
+    """
+    Declare one parameter field.
+
+    Parameters
+    ----------
+    default : float, int, bool or str
+        Default value; its Python type is the parameter's type.
+    units : str
+        SI unit of the value ('' for dimensionless).
+    description : str
+        What the value means, with the paper's equation or table.
+    lo, hi : float, optional
+        Inclusive bounds (``lo`` exclusive when ``lo_open``).
+    runtime : bool
+        True when the value may change while the model runs (the node
+        accepts it through ``ros2 param set``).
+
+    """
+    return field(default=default, metadata=dict(
+        units=units, description=description, lo=lo, hi=hi,
+        runtime=runtime, lo_open=lo_open))
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """Induction motor, paper eq. 18-20 and Table 1 (ABB MT 90L)."""
+
+    poles: int = spec(4, '', 'number of poles (Table 1); synchronous speed '
+                      '= 2 pi f / (poles / 2)', 2, 24)
+    supply_frequency: float = spec(
+        50.0, 'Hz', 'supply frequency (Table 1); sets the synchronous speed '
+        'of eq. 20', 1.0, 400.0, runtime=True)
+    rated_torque: float = spec(10.0, 'N m', 'nominal torque Tf (Table 1)',
+                               0.1, 1000.0)
+    breakdown_ratio: float = spec(3.2, '', 'breakdown torque ratio Tb/Tf '
+                                  '(Table 1); Tb enters eq. 19', 1.0, 10.0)
+    breakdown_slip: float = spec(0.315, '', 'slip sb at breakdown (Table 1,'
+                                 ' eq. 19)', 0.01, 0.99)
+    a: float = spec(1.711, '', 'motor constant a of eq. 19 (Table 1)',
+                    0.0, 100.0)
+    b: float = spec(1.316, '', 'motor constant b of eq. 19 (Table 1)',
+                    0.0, 100.0)
+    equivalent_inertia: float = spec(
+        0.0236, 'kg m^2', 'equivalent inertia J of the rotating parts, '
+        'eq. 18/22 (not in the paper; calibrated so the run-up lasts '
+        'T_L = 0.185 s)', 1e-5, 10.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class LoadParams:
+    """Driven-side load: pump characteristic eq. 21 plus a commanded torque."""
+
+    pump_coefficient: float = spec(
+        2.66e-3, 'N m s^2/rad^2', 'h1 of eq. 21, Cr = h1 W^2 on the spindle '
+        'shaft (not in the paper; calibrated for 1440 rpm steady motor '
+        'speed)', 0.0, 1.0, runtime=True)
+    torque: float = spec(0.0, 'N m', 'extra load torque on the spindle, '
+                         'opposing its rotation', 0.0, 200.0, runtime=True)
+    reversal_speed: float = spec(
+        0.5, 'rad/s', 'speed below which a constant load torque fades '
+        'out (tanh), so a load at rest does not drive the spindle backward',
+        1e-3, 100.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class GearParams:
+    """Spur gear pair, Table 2."""
+
+    z1: int = spec(20, '', 'pinion teeth (Table 2)', 5, 400)
+    z2: int = spec(40, '', 'wheel teeth (Table 2)', 5, 400)
+    m1: float = spec(0.6, 'kg', 'pinion-side mass (Table 2)', 1e-3, 1e3)
+    m2: float = spec(2.5, 'kg', 'wheel-side mass (Table 2)', 1e-3, 1e3)
+    j11: float = spec(
+        9.18e-4, 'kg m^2', 'motor-side rotor inertia J11 of the 8-DOF model '
+        '(not in the paper; fitted to Table 3)', 1e-7, 10.0)
+    j12: float = spec(2.6e-4, 'kg m^2', 'pinion inertia J12 (Table 2)',
+                      1e-7, 10.0)
+    j21: float = spec(45e-4, 'kg m^2', 'wheel inertia J21 (Table 2)',
+                      1e-7, 10.0)
+    j22: float = spec(45e-4, 'kg m^2', 'tool-side inertia J22 (Table 2)',
+                      1e-7, 10.0)
+    base_radius_pinion: float = spec(0.05, 'm', 'base radius rb12 (Table 2)',
+                                     1e-3, 1.0)
+    base_radius_wheel: float = spec(0.11, 'm', 'base radius rb21 (Table 2)',
+                                    1e-3, 2.0)
+    module: float = spec(3e-3, 'm', 'module (Table 2; informative)',
+                         1e-4, 0.1)
+    pressure_angle: float = spec(20.0, 'deg', 'pressure angle alpha (Table '
+                                 '2, eq. 1)', 5.0, 45.0)
+    width: float = spec(23e-3, 'm', 'face width (Table 2; informative)',
+                        1e-3, 1.0)
+    contact_ratio: float = spec(
+        1.6, '', 'contact ratio (Table 2): two pairs in contact during '
+        '(ratio - 1) of each mesh period', 1.0, 2.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class MeshParams:
+    """Time-varying mesh stiffness k_e(t), eq. 1-2 and Fig. 8."""
+
+    stiffness_single: float = spec(
+        5.26e6, 'N/m', 'mesh stiffness with one tooth pair in contact (not '
+        'in the paper; fitted to Table 3 with the double/single ratio '
+        '2.1/0.81 of published re-implementations)', 1e4, 1e11)
+    stiffness_double: float = spec(
+        1.364e7, 'N/m', 'mesh stiffness with two tooth pairs in contact',
+        1e4, 1e11)
+    transition_fraction: float = spec(
+        0.05, '', 'fraction of a mesh period over which the stiffness '
+        'ramps (raised cosine) between single and double contact; a '
+        'finite ramp keeps the integrator second order', 0.001, 0.2)
+
+
+@dataclass(frozen=True)
+class ShaftParams:
+    """Shaft torsion, Table 2."""
+
+    kt1: float = spec(1e5, 'N m/rad', 'motor-pinion shaft torsional '
+                      'stiffness (Table 2)', 1e2, 1e9)
+    kt2: float = spec(1e5, 'N m/rad', 'wheel-tool shaft torsional '
+                      'stiffness (Table 2)', 1e2, 1e9)
+
+
+@dataclass(frozen=True)
+class BearingParams:
+    """Rolling bearings RB1 (pinion shaft) and RB2 (wheel shaft), eq. 4-10."""
+
+    n_balls: int = spec(9, '', 'balls per bearing (6206-like deep groove)',
+                        3, 64)
+    ball_diameter: float = spec(9.525e-3, 'm', 'ball diameter', 1e-4, 0.2)
+    pitch_diameter: float = spec(46e-3, 'm', 'pitch diameter', 1e-3, 2.0)
+    contact_angle: float = spec(0.0, 'deg', 'nominal contact angle alpha0 '
+                                '(eq. 4, 6)', 0.0, 45.0)
+    hertz_constant_rb1: float = spec(
+        5.63e10, 'N/m^1.5', 'Hertz contact constant K of RB1 (eq. 4; not '
+        'in the paper; fitted to Table 3)', 1e7, 1e13)
+    hertz_constant_rb2: float = spec(
+        1.326e11, 'N/m^1.5', 'Hertz contact constant K of RB2 (fitted to '
+        'Table 3)', 1e7, 1e13)
+    clearance_rb1: float = spec(
+        2.90e-6, 'm', 'radial clearance d of RB1 (eq. 5; negative = '
+        'preload; fitted to Table 3)', -50e-6, 50e-6)
+    clearance_rb2: float = spec(1.73e-6, 'm', 'radial clearance of RB2',
+                                -50e-6, 50e-6)
+    static_load: float = spec(
+        200.0, 'N', 'static radial load at which eq. 4 is linearised into '
+        '[k_ij] (eq. 9-10): the mesh force at the nominal torque Tf / rb12',
+        1.0, 1e6)
+
+
+@dataclass(frozen=True)
+class DampingParams:
+    """Stiffness-proportional damping of bearings, shafts and mesh (eq. 14)."""
+
+    ratio: float = spec(
+        0.07, '', 'damping ratio at the reference frequency; C = beta K(t) '
+        'with beta = 2 ratio / (2 pi f_ref), so the mesh damping c_e(t) is '
+        'proportional to k_e(t)', 0.0, 0.5)
+    reference_frequency: float = spec(1000.0, 'Hz', 'frequency at which the'
+                                      ' damping ratio holds', 1.0, 1e5)
+
+
+@dataclass(frozen=True)
+class CuttingParams:
+    """Cutting forces, eq. 16-17, applied to the driven rotor."""
+
+    enabled: bool = spec(False, '', 'apply the eq. 16-17 cutting forces',
+                         runtime=True)
+    kt: float = spec(800.0, 'N', 'specific tangential force Kt of eq. 16 at'
+                     ' h = 0.2 mm, w = 2 mm (not in the paper; steel, about'
+                     ' 2000 N/mm^2)', 0.0, 1e6, runtime=True)
+    kn: float = spec(300.0, 'N', 'specific normal force KN of eq. 17',
+                     0.0, 1e6, runtime=True)
+    chip_thickness: float = spec(2e-4, 'm', 'chip thickness h (eq. 16-17)',
+                                 0.0, 5e-3, runtime=True)
+    width: float = spec(2e-3, 'm', 'width of cut w (eq. 16-17)', 0.0, 0.05,
+                        runtime=True)
+    tool_radius: float = spec(0.01, 'm', 'tool radius: the cutting torque '
+                              'on the spindle is Ft times this', 1e-4, 0.5,
+                              runtime=True)
+
+
+@dataclass(frozen=True)
+class IntegratorParams:
+    """Newmark average-acceleration time integration (paper section 4)."""
+
+    oversampling: int = spec(
+        4, '', 'internal steps per DAQ sample; 4 x 25600 Hz = 102.4 kHz '
+        'keeps the period error of the highest mode (3.85 kHz) at 0.47 %',
+        1, 64)
+    iterations: int = spec(2, '', 'fixed-point iterations per step for the '
+                           'state-dependent motor and load torques', 1, 10)
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """Data acquisition of the accelerometers."""
+
+    daq_rate_hz: float = spec(25600.0, 'Hz', 'DAQ sample rate of every '
+                              'accelerometer and truth channel', 1000.0,
+                              200000.0)
+    imu_rate_hz: float = spec(
+        1600.0, 'Hz', 'rate of the per-sample accel/<sensor> Imu stream '
+        '(decimated after an anti-alias filter); must divide daq_rate_hz',
+        10.0, 25600.0, runtime=False)
+
+
+COMPONENTS: Dict[str, type] = {
+    'motor': MotorParams,
+    'load': LoadParams,
+    'gear': GearParams,
+    'mesh': MeshParams,
+    'shaft': ShaftParams,
+    'bearing': BearingParams,
+    'damping': DampingParams,
+    'cutting': CuttingParams,
+    'integrator': IntegratorParams,
+    'sensor': SensorParams,
+}
+
+
+@dataclass(frozen=True)
+class SpindleConfig:
+    """The whole model configuration: one instance of each component."""
+
+    motor: MotorParams = field(default_factory=MotorParams)
+    load: LoadParams = field(default_factory=LoadParams)
+    gear: GearParams = field(default_factory=GearParams)
+    mesh: MeshParams = field(default_factory=MeshParams)
+    shaft: ShaftParams = field(default_factory=ShaftParams)
+    bearing: BearingParams = field(default_factory=BearingParams)
+    damping: DampingParams = field(default_factory=DampingParams)
+    cutting: CuttingParams = field(default_factory=CuttingParams)
+    integrator: IntegratorParams = field(default_factory=IntegratorParams)
+    sensor: SensorParams = field(default_factory=SensorParams)
+
+    def __post_init__(self):
+        for comp in COMPONENTS:
+            validate_component(comp, getattr(self, comp))
+        check_consistency(self)
+
+    @property
+    def dt(self) -> float:
+        """Internal integration step, s."""
+        return 1.0 / (self.sensor.daq_rate_hz * self.integrator.oversampling)
+
+    def flat(self) -> Dict[str, Any]:
+        """Return ``{'<component>.<field>': value}`` for every parameter."""
+        return {name: value for name, value, _ in iter_fields(self)}
+
+    def replace(self, **flat_values) -> 'SpindleConfig':
+        """Return a copy with ``{'component.field': value}`` changes applied."""
+        return with_values(self, flat_values)
+
+
+@dataclass(frozen=True)
+class FieldInfo:
+    """Descriptor of one parameter, as the node and the CLI present it."""
+
+    name: str
+    type: type
+    default: Any
+    units: str
+    description: str
+    lo: Any
+    hi: Any
+    runtime: bool
+    lo_open: bool
+
+    def range_text(self) -> str:
+        """Return the allowed range as text, e.g. ``[1, 400] Hz``."""
+        if self.type is bool or self.type is str:
+            return self.type.__name__
+        left = '(' if self.lo_open else '['
+        unit = f' {self.units}' if self.units else ''
+        return f'{left}{self.lo:g}, {self.hi:g}]{unit}'
+
+
+def component_fields(comp: str) -> Iterator[FieldInfo]:
+    """Yield the :class:`FieldInfo` of every field of one component."""
+    cls = COMPONENTS[comp]
+    for f in dataclasses.fields(cls):
+        md = f.metadata
+        yield FieldInfo(name=f'{comp}.{f.name}', type=type(f.default),
+                        default=f.default, units=md['units'],
+                        description=md['description'], lo=md['lo'],
+                        hi=md['hi'], runtime=md['runtime'],
+                        lo_open=md['lo_open'])
+
+
+def all_fields() -> Dict[str, FieldInfo]:
+    """Return every model parameter's :class:`FieldInfo` by name."""
+    return {fi.name: fi for comp in COMPONENTS for fi in component_fields(comp)}
+
+
+def iter_fields(config: SpindleConfig) -> Iterator[Tuple[str, Any, FieldInfo]]:
+    """Yield ``(name, value, info)`` for every parameter of a configuration."""
+    for comp in COMPONENTS:
+        obj = getattr(config, comp)
+        for fi in component_fields(comp):
+            yield fi.name, getattr(obj, fi.name.split('.', 1)[1]), fi
+
+
+def coerce(info: FieldInfo, value: Any) -> Any:
+    """
+    Convert ``value`` to the parameter's type and check its range.
+
+    Raises
+    ------
+    ParameterError
+        With a one-line message naming the parameter, the value and the
+        allowed range.
+
+    """
+    t = info.type
+    if t is bool:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.lower() in ('true', 'false'):
+            return value.lower() == 'true'
+        raise ParameterError(info.name, value, 'expected true or false')
+    if t is str:
+        if isinstance(value, str):
+            return value
+        raise ParameterError(info.name, value, 'expected a string')
+    if isinstance(value, bool):
+        raise ParameterError(info.name, value,
+                             f'expected a number in {info.range_text()}')
+    try:
+        if isinstance(value, str):
+            number = float(value)
+        else:
+            number = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(info.name, value,
+                             f'expected a number in {info.range_text()}'
+                             ) from None
+    if not math.isfinite(number):
+        raise ParameterError(info.name, value,
+                             f'not finite; allowed {info.range_text()}')
+    if t is int:
+        if number != int(number):
+            raise ParameterError(info.name, value, 'expected an integer in '
+                                 f'{info.range_text()}')
+        number = int(number)
+    too_low = number <= info.lo if info.lo_open else number < info.lo
+    if too_low or number > info.hi:
+        raise ParameterError(info.name, value,
+                             f'out of range {info.range_text()}')
+    return number
+
+
+def validate_component(comp: str, obj: Any) -> None:
+    """Check every field of a component instance; raise ParameterError."""
+    for fi in component_fields(comp):
+        coerce(fi, getattr(obj, fi.name.split('.', 1)[1]))
+
+
+def check_consistency(config: SpindleConfig) -> None:
+    """Check the rules that tie several parameters together."""
+    m = config.mesh
+    if m.stiffness_double < m.stiffness_single:
+        raise ParameterError('mesh.stiffness_double', m.stiffness_double,
+                             'must be >= mesh.stiffness_single '
+                             f'({m.stiffness_single:g})')
+    b = config.bearing
+    if b.ball_diameter >= b.pitch_diameter:
+        raise ParameterError('bearing.ball_diameter', b.ball_diameter,
+                             'must be smaller than bearing.pitch_diameter '
+                             f'({b.pitch_diameter:g})')
+    s = config.sensor
+    ratio = s.daq_rate_hz / s.imu_rate_hz
+    if abs(ratio - round(ratio)) > 1e-9:
+        raise ParameterError('sensor.imu_rate_hz', s.imu_rate_hz,
+                             'must divide sensor.daq_rate_hz '
+                             f'({s.daq_rate_hz:g}) into a whole number')
+
+
+def with_values(config: SpindleConfig,
+                flat_values: Mapping[str, Any]) -> SpindleConfig:
+    """
+    Return a copy of ``config`` with ``{'component.field': value}`` applied.
+
+    Values are coerced (strings from the command line are accepted) and
+    validated; an unknown name or a bad value raises ParameterError and
+    nothing is changed.
+    """
+    infos = all_fields()
+    changes: Dict[str, Dict[str, Any]] = {}
+    for name, value in flat_values.items():
+        if name not in infos:
+            raise ParameterError(name, value, 'unknown parameter')
+        comp, fname = name.split('.', 1)
+        changes.setdefault(comp, {})[fname] = coerce(infos[name], value)
+    kwargs = {comp: dataclasses.replace(getattr(config, comp), **vals)
+              for comp, vals in changes.items()}
+    return dataclasses.replace(config, **kwargs)
+
+
+def parse_assignments(items: Iterable[str]) -> Dict[str, str]:
+    """Parse ``['motor.poles=4', ...]`` into a dict; raise ParameterError."""
+    out = {}
+    for item in items:
+        name, sep, value = item.partition('=')
+        if not sep or not name.strip():
+            raise ParameterError(item, item, 'expected <component>.<field>='
+                                 'value')
+        out[name.strip()] = value.strip()
+    return out

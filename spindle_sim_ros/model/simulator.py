@@ -1,0 +1,386 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The spindle model: configuration in, blocks of signals out.
+
+A :class:`SpindleModel` holds what does not change during a run (the
+configuration and the matrices built from it); a :class:`SpindleState`
+holds what does (time, rigid rotation, 8-DOF displacements, velocities and
+accelerations). ``model.advance(state, n, commands)`` moves a state on by
+``n`` DAQ samples and returns them as a :class:`Block`; the node calls it
+once per timer tick, a batch run in a loop. A state can be copied, so a
+run can be replayed or branched from any point.
+"""
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Dict, Optional
+
+import numpy as np
+
+from . import kernel
+from .drive import cutting_forces, motor_torque, synchronous_speed
+from .params import ParameterError, SpindleConfig
+from .structure import Structure, build_structure
+
+SIGNALS = ('t',) + kernel.CHANNELS
+
+
+class NumericalError(RuntimeError):
+    """The state became non-finite; the run cannot go on from it."""
+
+
+@dataclass(frozen=True)
+class Commands:
+    """
+    Inputs that may change between blocks.
+
+    Attributes
+    ----------
+    motor_on : bool
+        Motor energised (start-up transient from rest) or not (coast-down).
+    supply_frequency : float or None
+        Supply frequency, Hz; None uses ``motor.supply_frequency``.
+    load_torque : float
+        Extra load torque on the spindle, N m, on top of ``load.torque``.
+    cutting_force_tangential, cutting_force_normal : float
+        Cutting forces at the tool, N (the ``cmd/cutting`` wrench's x and
+        y), on top of the eq. 16-17 forces when ``cutting.enabled``.
+    cutting_torque : float
+        Cutting torque about the spindle axis, N m (the wrench's z torque).
+
+    """
+
+    motor_on: bool = True
+    supply_frequency: Optional[float] = None
+    load_torque: float = 0.0
+    cutting_force_tangential: float = 0.0
+    cutting_force_normal: float = 0.0
+    cutting_torque: float = 0.0
+
+    def replace(self, **changes) -> 'Commands':
+        """Return a copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass
+class SpindleState:
+    """
+    Everything that changes during a run.
+
+    Attributes
+    ----------
+    sample_index : int
+        Index of the next sample; its time is ``sample_index / daq_rate``.
+    x : ndarray, shape (kernel.N_STATE,)
+        Rigid angle, speed and acceleration, the 8-DOF u, u', u'', and the
+        motor torque, load torque and mesh stiffness at that time.
+    commands : ndarray or None
+        The command vector the accelerations in ``x`` are consistent with.
+
+    """
+
+    sample_index: int = 0
+    x: np.ndarray = field(default_factory=lambda: np.zeros(kernel.N_STATE))
+    commands: Optional[np.ndarray] = None
+
+    def copy(self) -> 'SpindleState':
+        """Return an independent copy."""
+        return SpindleState(self.sample_index, self.x.copy(),
+                            None if self.commands is None
+                            else self.commands.copy())
+
+    @property
+    def motor_speed(self) -> float:
+        """Rigid motor speed, rad/s."""
+        return float(self.x[kernel.X_OMEGA])
+
+    @property
+    def elastic(self) -> np.ndarray:
+        """Return the 8-DOF displacement u about the rigid rotation."""
+        return self.x[kernel.X_U:kernel.X_U + 8]
+
+
+@dataclass(frozen=True)
+class Block:
+    """
+    Consecutive DAQ samples of every signal.
+
+    Attributes
+    ----------
+    start_index : int
+        Index of the first sample.
+    rate : float
+        Sample rate, Hz.
+    data : ndarray, shape (n, len(kernel.CHANNELS))
+        Signal values, SI units, columns in ``kernel.CHANNELS`` order.
+
+    """
+
+    start_index: int
+    rate: float
+    data: np.ndarray
+
+    def __len__(self) -> int:
+        return self.data.shape[0]
+
+    @property
+    def t0(self) -> float:
+        """Time of the first sample, s."""
+        return self.start_index / self.rate
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times, s."""
+        return (self.start_index + np.arange(len(self))) / self.rate
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == 't':
+            return self.t
+        return self.data[:, kernel.CHANNELS.index(name)]
+
+    def signals(self) -> Dict[str, np.ndarray]:
+        """Return ``{name: array}`` of every signal, ``t`` first."""
+        return {name: self[name] for name in SIGNALS}
+
+
+class SpindleModel:
+    """
+    The spindle drive of the paper, for one configuration.
+
+    Parameters
+    ----------
+    config : SpindleConfig
+        Validated parameters.
+
+    Raises
+    ------
+    ParameterError
+        When a parameter combination cannot be integrated (motor law
+        without a valid torque on its slip range).
+
+    """
+
+    def __init__(self, config: Optional[SpindleConfig] = None):
+        self.config = config or SpindleConfig()
+        self.structure: Structure = build_structure(self.config)
+        self._check_motor_law()
+        self.params = self._parameter_vector()
+        self._prepare_solver()
+
+    # -- construction ------------------------------------------------------
+
+    def _check_motor_law(self):
+        mp = self.config.motor
+        s = np.linspace(-1.0, 1.0, 2001)
+        den = s + (mp.breakdown_slip - s) ** 2 * (mp.a - mp.b * s ** 3)
+        if np.any(den <= 0.0):
+            raise ParameterError('motor.b', mp.b, 'eq. 19 has a pole for a '
+                                 'slip in [-1, 1] with these motor.a, '
+                                 'motor.b and motor.breakdown_slip')
+
+    def _parameter_vector(self) -> np.ndarray:
+        c, st = self.config, self.structure
+        p = np.zeros(kernel.N_PARAMS)
+        p[kernel.P_DT] = c.dt
+        p[kernel.P_NOVER] = c.integrator.oversampling
+        p[kernel.P_ITER] = c.integrator.iterations
+        p[kernel.P_Z1] = c.gear.z1
+        p[kernel.P_KS] = c.mesh.stiffness_single
+        p[kernel.P_KD] = c.mesh.stiffness_double
+        p[kernel.P_EPS] = c.gear.contact_ratio
+        p[kernel.P_TRANS] = c.mesh.transition_fraction
+        p[kernel.P_BETA] = self.damping_beta
+        p[kernel.P_RHO] = st.ratio
+        p[kernel.P_JEQ] = c.motor.equivalent_inertia
+        p[kernel.P_TB] = c.motor.breakdown_ratio * c.motor.rated_torque
+        p[kernel.P_SB] = c.motor.breakdown_slip
+        p[kernel.P_A] = c.motor.a
+        p[kernel.P_B] = c.motor.b
+        p[kernel.P_H1] = c.load.pump_coefficient
+        p[kernel.P_REV] = c.load.reversal_speed
+        p[kernel.P_RB1] = c.gear.base_radius_pinion
+        p[kernel.P_RB2] = c.gear.base_radius_wheel
+        return p
+
+    def _prepare_solver(self):
+        st, dt = self.structure, self.config.dt
+        a0, a1 = 4.0 / dt ** 2, 2.0 / dt
+        a_mat = a0 * np.diag(st.mass) + (1.0 + a1 * self.damping_beta) * st.k0
+        pattern = np.zeros((8, 8), bool)
+        for i, j in kernel.BLOCK_PAIRS:
+            pattern[np.ix_((i, j), (i, j))] = True
+        if np.any(st.k0[~pattern] != 0.0):
+            raise AssertionError('K0 is not block diagonal in BLOCK_PAIRS')
+        self._ainv = np.linalg.inv(a_mat)
+        self._ainv[~pattern] = 0.0  # exact zeros up to round-off
+        self._w = self._ainv @ st.mesh_vector
+        self._gw = float(st.mesh_vector @ self._w)
+        self._mr_over_jr = st.mass * st.rigid_mode / st.rigid_inertia
+
+    @property
+    def damping_beta(self) -> float:
+        """Return beta of C = beta K(t), s (``damping.*``)."""
+        d = self.config.damping
+        return 2.0 * d.ratio / (2.0 * np.pi * d.reference_frequency)
+
+    @property
+    def rate(self) -> float:
+        """DAQ sample rate, Hz."""
+        return self.config.sensor.daq_rate_hz
+
+    def with_config(self, config: SpindleConfig) -> 'SpindleModel':
+        """Return a model for a new configuration (states stay valid)."""
+        return SpindleModel(config)
+
+    # -- commands ----------------------------------------------------------
+
+    def command_vector(self, commands: Commands) -> np.ndarray:
+        """Return the kernel's command vector for ``commands``."""
+        c = self.config
+        freq = (c.motor.supply_frequency if commands.supply_frequency is None
+                else commands.supply_frequency)
+        ft, fn = commands.cutting_force_tangential, \
+            commands.cutting_force_normal
+        torque = c.load.torque + commands.load_torque + commands.cutting_torque
+        if c.cutting.enabled:
+            ct, cn = cutting_forces(c.cutting.chip_thickness, c.cutting.width,
+                                    c.cutting.kt, c.cutting.kn)
+            ft += ct
+            fn += cn
+            torque += ct * c.cutting.tool_radius
+        cmd = np.zeros(kernel.N_COMMANDS)
+        cmd[kernel.C_MOTOR_ON] = 1.0 if commands.motor_on else 0.0
+        cmd[kernel.C_OMEGA_SYNC] = synchronous_speed(freq, c.motor.poles)
+        cmd[kernel.C_EXTRA_TORQUE] = torque
+        cmd[kernel.C_FORCE_X] = ft
+        cmd[kernel.C_FORCE_Y] = fn
+        return cmd
+
+    # -- running -----------------------------------------------------------
+
+    def initial_state(self, commands: Optional[Commands] = None
+                      ) -> SpindleState:
+        """
+        Return the state at rest at t = 0.
+
+        Parameters
+        ----------
+        commands : Commands, optional
+            Commands in force from t = 0 (default: motor energised, the
+            paper's scenario); the accelerations are made consistent.
+
+        """
+        state = SpindleState()
+        self._sync(state, self.command_vector(commands or Commands()))
+        return state
+
+    def _sync(self, state: SpindleState, cmd: np.ndarray) -> None:
+        if state.commands is not None and np.array_equal(cmd, state.commands):
+            return
+        st = self.structure
+        kernel.consistent_state(self.params, cmd, st.mass, st.k0,
+                                st.mesh_vector, st.rigid_mode,
+                                self._mr_over_jr, state.x)
+        state.commands = cmd.copy()
+
+    def advance(self, state: SpindleState, n_samples: int,
+                commands: Optional[Commands] = None) -> Block:
+        """
+        Advance ``state`` by ``n_samples`` DAQ samples.
+
+        Parameters
+        ----------
+        state : SpindleState
+            Updated in place.
+        n_samples : int
+            Number of samples (>= 1).
+        commands : Commands, optional
+            Held constant over the block; default: motor on, no extra load.
+
+        Returns
+        -------
+        Block
+            The signals at the sample times ``state.sample_index ...``
+            (before the call), each sample the state at its own time.
+
+        Raises
+        ------
+        NumericalError
+            When the state or a signal becomes non-finite; ``state`` is
+            then left as it was before the call.
+
+        """
+        if n_samples < 1:
+            raise ValueError(f'n_samples must be >= 1, got {n_samples}')
+        cmd = self.command_vector(commands or Commands())
+        before = state.copy()
+        self._sync(state, cmd)
+        out = np.empty((int(n_samples), kernel.N_CHANNELS))
+        st = self.structure
+        kernel.advance(int(n_samples), self.params, cmd, st.mass, st.k0,
+                       st.mesh_vector, st.rigid_mode, self._mr_over_jr,
+                       self._ainv, self._w, self._gw, state.x, out)
+        if not (np.isfinite(state.x).all() and np.isfinite(out).all()):
+            state.sample_index, state.x, state.commands = \
+                before.sample_index, before.x, before.commands
+            raise NumericalError('the model state became non-finite at '
+                                 f't = {before.sample_index / self.rate:.6f}'
+                                 ' s')
+        block = Block(state.sample_index, self.rate, out)
+        state.sample_index += int(n_samples)
+        return block
+
+    def run(self, duration: float, commands: Optional[Commands] = None,
+            state: Optional[SpindleState] = None,
+            block_size: int = 25600) -> Dict[str, np.ndarray]:
+        """
+        Run for ``duration`` seconds and return every signal concatenated.
+
+        Parameters
+        ----------
+        duration : float
+            Simulated time, s.
+        commands : Commands, optional
+            Held for the whole run (default: the paper's scenario).
+        state : SpindleState, optional
+            Start state (default: at rest at t = 0, motor energised).
+        block_size : int
+            Samples per internal block.
+
+        """
+        state = state or self.initial_state(commands)
+        total = int(round(duration * self.rate))
+        blocks = []
+        done = 0
+        while done < total:
+            n = min(block_size, total - done)
+            blocks.append(self.advance(state, n, commands).data)
+            done += n
+        data = np.concatenate(blocks) if blocks else \
+            np.empty((0, kernel.N_CHANNELS))
+        start = state.sample_index - total
+        block = Block(start, self.rate, data)
+        return block.signals()
+
+    # -- analysis ----------------------------------------------------------
+
+    def steady_motor_torque(self, omega: float) -> float:
+        """Return eq. 19 at a motor speed with the configured supply, N m."""
+        mp = self.config.motor
+        return motor_torque(omega,
+                            synchronous_speed(mp.supply_frequency, mp.poles),
+                            mp.breakdown_ratio * mp.rated_torque,
+                            mp.breakdown_slip, mp.a, mp.b)
