@@ -92,7 +92,7 @@ class MotorParams:
     b: float = spec(1.316, '', 'motor constant b of eq. 19 (Table 1)',
                     0.0, 100.0)
     equivalent_inertia: float = spec(
-        0.0236, 'kg m^2', 'equivalent inertia J of the rotating parts, '
+        0.02559, 'kg m^2', 'equivalent inertia J of the rotating parts, '
         'eq. 18/22 (not in the paper; calibrated so the run-up lasts '
         'T_L = 0.185 s)', 1e-5, 10.0, lo_open=True)
 
@@ -102,7 +102,7 @@ class LoadParams:
     """Driven-side load: pump characteristic eq. 21 plus a commanded torque."""
 
     pump_coefficient: float = spec(
-        2.66e-3, 'N m s^2/rad^2', 'h1 of eq. 21, Cr = h1 W^2 on the spindle '
+        3.538e-3, 'N m s^2/rad^2', 'h1 of eq. 21, Cr = h1 W^2 on the spindle '
         'shaft (not in the paper; calibrated for 1440 rpm steady motor '
         'speed)', 0.0, 1.0, runtime=True)
     torque: float = spec(0.0, 'N m', 'extra load torque on the spindle, '
@@ -122,7 +122,7 @@ class GearParams:
     m1: float = spec(0.6, 'kg', 'pinion-side mass (Table 2)', 1e-3, 1e3)
     m2: float = spec(2.5, 'kg', 'wheel-side mass (Table 2)', 1e-3, 1e3)
     j11: float = spec(
-        9.18e-4, 'kg m^2', 'motor-side rotor inertia J11 of the 8-DOF model '
+        9.181e-4, 'kg m^2', 'motor-side rotor inertia J11 of the 8-DOF model '
         '(not in the paper; fitted to Table 3)', 1e-7, 10.0)
     j12: float = spec(2.6e-4, 'kg m^2', 'pinion inertia J12 (Table 2)',
                       1e-7, 10.0)
@@ -150,11 +150,11 @@ class MeshParams:
     """Time-varying mesh stiffness k_e(t), eq. 1-2 and Fig. 8."""
 
     stiffness_single: float = spec(
-        5.26e6, 'N/m', 'mesh stiffness with one tooth pair in contact (not '
+        5.263e6, 'N/m', 'mesh stiffness with one tooth pair in contact (not '
         'in the paper; fitted to Table 3 with the double/single ratio '
         '2.1/0.81 of published re-implementations)', 1e4, 1e11)
     stiffness_double: float = spec(
-        1.364e7, 'N/m', 'mesh stiffness with two tooth pairs in contact',
+        1.365e7, 'N/m', 'mesh stiffness with two tooth pairs in contact',
         1e4, 1e11)
     transition_fraction: float = spec(
         0.05, '', 'fraction of a mesh period over which the stiffness '
@@ -183,15 +183,15 @@ class BearingParams:
     contact_angle: float = spec(0.0, 'deg', 'nominal contact angle alpha0 '
                                 '(eq. 4, 6)', 0.0, 45.0)
     hertz_constant_rb1: float = spec(
-        5.63e10, 'N/m^1.5', 'Hertz contact constant K of RB1 (eq. 4; not '
+        5.631e10, 'N/m^1.5', 'Hertz contact constant K of RB1 (eq. 4; not '
         'in the paper; fitted to Table 3)', 1e7, 1e13)
     hertz_constant_rb2: float = spec(
         1.326e11, 'N/m^1.5', 'Hertz contact constant K of RB2 (fitted to '
         'Table 3)', 1e7, 1e13)
     clearance_rb1: float = spec(
-        2.90e-6, 'm', 'radial clearance d of RB1 (eq. 5; negative = '
+        2.901e-6, 'm', 'radial clearance d of RB1 (eq. 5; negative = '
         'preload; fitted to Table 3)', -50e-6, 50e-6)
-    clearance_rb2: float = spec(1.73e-6, 'm', 'radial clearance of RB2',
+    clearance_rb2: float = spec(1.728e-6, 'm', 'radial clearance of RB2',
                                 -50e-6, 50e-6)
     static_load: float = spec(
         200.0, 'N', 'static radial load at which eq. 4 is linearised into '
