@@ -1,0 +1,73 @@
+# spindle_sim_ros parameters: every model parameter with its
+# default. Units and ranges: README.md, or the parameter
+# descriptors (ros2 param describe /spindle_sim <name>).
+/**:
+  ros__parameters:
+    autostart: true
+    real_time_factor: 1.0
+    publish_clock: false
+    block_size: 1024
+    status_period: 1.0
+    frame_prefix: ''
+    hardware_id: 'virtual_spindle'
+    motor:
+      poles: 4  # [2, 24]
+      supply_frequency: 50.0  # [Hz] [1, 400] Hz
+      rated_torque: 10.0  # [N m] [0.1, 1000] N m
+      breakdown_ratio: 3.2  # [1, 10]
+      breakdown_slip: 0.315  # [0.01, 0.99]
+      a: 1.711  # [0, 100]
+      b: 1.316  # [0, 100]
+      equivalent_inertia: 0.02559  # [kg m^2] (1e-05, 10] kg m^2
+    load:
+      pump_coefficient: 0.003538  # [N m s^2/rad^2] [0, 1] N m s^2/rad^2
+      torque: 0.0  # [N m] [0, 200] N m
+      reversal_speed: 0.5  # [rad/s] (0.001, 100] rad/s
+    gear:
+      z1: 20  # [5, 400]
+      z2: 40  # [5, 400]
+      m1: 0.6  # [kg] [0.001, 1000] kg
+      m2: 2.5  # [kg] [0.001, 1000] kg
+      j11: 0.0009181  # [kg m^2] [1e-07, 10] kg m^2
+      j12: 0.00026  # [kg m^2] [1e-07, 10] kg m^2
+      j21: 0.0045  # [kg m^2] [1e-07, 10] kg m^2
+      j22: 0.0045  # [kg m^2] [1e-07, 10] kg m^2
+      base_radius_pinion: 0.05  # [m] [0.001, 1] m
+      base_radius_wheel: 0.11  # [m] [0.001, 2] m
+      module: 0.003  # [m] [0.0001, 0.1] m
+      pressure_angle: 20.0  # [deg] [5, 45] deg
+      width: 0.023  # [m] [0.001, 1] m
+      contact_ratio: 1.6  # (1, 2]
+    mesh:
+      stiffness_single: 5263000.0  # [N/m] [10000, 1e+11] N/m
+      stiffness_double: 13650000.0  # [N/m] [10000, 1e+11] N/m
+      transition_fraction: 0.05  # [0.001, 0.2]
+    shaft:
+      kt1: 100000.0  # [N m/rad] [100, 1e+09] N m/rad
+      kt2: 100000.0  # [N m/rad] [100, 1e+09] N m/rad
+    bearing:
+      n_balls: 9  # [3, 64]
+      ball_diameter: 0.009525  # [m] [0.0001, 0.2] m
+      pitch_diameter: 0.046  # [m] [0.001, 2] m
+      contact_angle: 0.0  # [deg] [0, 45] deg
+      hertz_constant_rb1: 56310000000.0  # [N/m^1.5] [1e+07, 1e+13] N/m^1.5
+      hertz_constant_rb2: 132600000000.0  # [N/m^1.5] [1e+07, 1e+13] N/m^1.5
+      clearance_rb1: 2.901e-06  # [m] [-5e-05, 5e-05] m
+      clearance_rb2: 1.728e-06  # [m] [-5e-05, 5e-05] m
+      static_load: 200.0  # [N] [1, 1e+06] N
+    damping:
+      ratio: 0.07  # [0, 0.5]
+      reference_frequency: 1000.0  # [Hz] [1, 100000] Hz
+    cutting:
+      enabled: false  # bool
+      kt: 800.0  # [N] [0, 1e+06] N
+      kn: 300.0  # [N] [0, 1e+06] N
+      chip_thickness: 0.0002  # [m] [0, 0.005] m
+      width: 0.002  # [m] [0, 0.05] m
+      tool_radius: 0.01  # [m] [0.0001, 0.5] m
+    integrator:
+      oversampling: 4  # [1, 64]
+      iterations: 2  # [1, 10]
+    sensor:
+      daq_rate_hz: 25600.0  # [Hz] [1000, 200000] Hz
+      imu_rate_hz: 1600.0  # [Hz] [10, 25600] Hz

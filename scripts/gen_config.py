@@ -1,0 +1,119 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Regenerate ``config/spindle.yaml`` from the code's defaults.
+
+The model's defaults come from :class:`spindle_sim_ros.model.SpindleConfig`;
+the node's own parameters (autostart, real_time_factor, ...) from
+``spindle_sim_ros.node_params.NODE_DEFAULTS`` when that module exists.
+
+Usage::
+
+    python scripts/gen_config.py            # rewrite config/spindle.yaml
+    python scripts/gen_config.py --check    # exit 1 if the file is stale
+    python scripts/gen_config.py --stdout   # print, write nothing
+"""
+
+import argparse
+import importlib
+import os
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CONFIG_PATH = os.path.join(ROOT, 'config', 'spindle.yaml')
+
+
+def node_defaults():
+    """
+    Return the node-level parameter defaults, if the node defines them.
+
+    Returns
+    -------
+    dict
+        ``{name: value}`` from ``spindle_sim_ros.node_params.NODE_DEFAULTS``,
+        or an empty dict when that module does not exist (yet).
+
+    """
+    try:
+        module = importlib.import_module('spindle_sim_ros.node_params')
+    except ModuleNotFoundError as err:
+        if err.name not in ('spindle_sim_ros.node_params',):
+            raise
+        return {}
+    return dict(module.NODE_DEFAULTS)
+
+
+def generate():
+    """
+    Return the text ``config/spindle.yaml`` should have.
+
+    Returns
+    -------
+    str
+        A ROS 2 parameter file with every node and model default.
+
+    """
+    from spindle_sim_ros.model import SpindleConfig
+    from spindle_sim_ros.model.config_io import dump_parameter_file
+    return dump_parameter_file(SpindleConfig(), extra=node_defaults())
+
+
+def main(argv=None):
+    """
+    Write, check or print the parameter file.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, 1 when ``--check`` finds the file stale.
+
+    """
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument('--check', action='store_true',
+                       help='only compare with the committed file')
+    group.add_argument('--stdout', action='store_true',
+                       help='print the file instead of writing it')
+    args = parser.parse_args(argv)
+    text = generate()
+    if args.stdout:
+        sys.stdout.write(text)
+        return 0
+    if args.check:
+        try:
+            with open(CONFIG_PATH, encoding='utf-8') as f:
+                current = f.read()
+        except OSError:
+            current = None
+        if current != text:
+            print(f'{CONFIG_PATH} is stale: run python scripts/gen_config.py',
+                  file=sys.stderr)
+            return 1
+        return 0
+    os.makedirs(os.path.dirname(CONFIG_PATH), exist_ok=True)
+    with open(CONFIG_PATH, 'w', encoding='utf-8') as f:
+        f.write(text)
+    print(f'wrote {CONFIG_PATH}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.path.insert(0, ROOT)
+    sys.exit(main())
