@@ -1,0 +1,101 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Parameters of the ``spindle_sim`` node itself (not of the model).
+
+They are declared with the same :func:`~spindle_sim_ros.model.params.spec`
+helper as the model parameters, so the node declares them, the parameter
+file generator writes them and validation checks them the same way. Unlike
+the model parameters their names have no ``<component>.`` prefix.
+
+This module does not import rclpy: ``scripts/gen_config.py`` imports
+:data:`NODE_DEFAULTS` to write ``config/spindle.yaml``.
+"""
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Dict
+
+from .model.params import FieldInfo, ParameterError, coerce, spec
+
+
+@dataclass(frozen=True)
+class NodeParams:
+    """Node-level parameters: pacing, output and identification."""
+
+    autostart: bool = spec(
+        True, '', 'energise the motor at start, so the start-up transient '
+        'of the paper (Fig. 6) is the first thing published; false waits '
+        'for the start service')
+    real_time_factor: float = spec(
+        1.0, '', 'simulated seconds per wall-clock second; larger runs '
+        'faster than the wall clock (the node catches up and counts '
+        'overruns when it cannot keep the pace)', 0.01, 1000.0,
+        runtime=True)
+    publish_clock: bool = spec(
+        False, '', 'publish the simulated time on /clock (for nodes with '
+        'use_sim_time); header stamps are the simulated time either way')
+    block_size: int = spec(
+        1024, 'samples', 'DAQ samples per timer tick and per vibration / '
+        'truth message; 1024 at 25600 Hz is 25 ticks/s (40 ms): few '
+        'enough messages for a plain rclpy subscriber, short enough for '
+        'commands to act within 40 ms', 16, 65536)
+    status_period: float = spec(
+        1.0, 's', 'period of the INFO status line (motor and spindle rpm, '
+        'mesh frequency, achieved real-time factor); 0 turns it off', 0.0,
+        3600.0, runtime=True)
+    frame_prefix: str = spec(
+        '', '', "prefix of every frame_id (e.g. 'spindle2/'), so several "
+        'spindles can share one TF tree')
+    hardware_id: str = spec(
+        'virtual_spindle', '', 'hardware_id of the diagnostics status')
+
+
+
+def node_fields() -> Dict[str, FieldInfo]:
+    """Return the :class:`FieldInfo` of every node parameter by name."""
+    out = {}
+    for f in dataclasses.fields(NodeParams):
+        md = f.metadata
+        out[f.name] = FieldInfo(
+            name=f.name, type=type(f.default), default=f.default,
+            units=md['units'], description=md['description'], lo=md['lo'],
+            hi=md['hi'], runtime=md['runtime'], lo_open=md['lo_open'])
+    return out
+
+
+#: ``{name: default}`` of every node parameter, in declaration order.
+NODE_DEFAULTS: Dict[str, Any] = {name: info.default
+                                 for name, info in node_fields().items()}
+
+
+def node_params_from(values: Dict[str, Any],
+                     base: NodeParams = NodeParams()) -> NodeParams:
+    """
+    Return ``base`` with ``{name: value}`` changes applied and validated.
+
+    Raises
+    ------
+    ParameterError
+        One line naming the first bad or unknown parameter.
+
+    """
+    infos = node_fields()
+    changes = {}
+    for name, value in values.items():
+        if name not in infos:
+            raise ParameterError(name, value, 'unknown node parameter')
+        changes[name] = coerce(infos[name], value)
+    return dataclasses.replace(base, **changes)
