@@ -1,0 +1,94 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``colcon build`` installs the package the way ``ros2 run`` expects.
+
+``ros2cli`` is not on PyPI, so ``ros2 run spindle_sim_ros <tool>`` is
+tested by running the file it would run:
+``install/spindle_sim_ros/lib/spindle_sim_ros/<tool>``.
+"""
+
+import json
+import os
+import subprocess
+import sys
+
+from conftest import installed_env, PACKAGE, ROOT, site_packages
+import pytest
+
+
+def test_executables_installed_where_ros2_run_looks(colcon_install):
+    lib = os.path.join(colcon_install, PACKAGE, 'lib', PACKAGE)
+    for tool in ('sim', 'modal', 'batch', 'plot'):
+        path = os.path.join(lib, tool)
+        assert os.path.isfile(path), path
+        assert os.access(path, os.X_OK), path
+
+
+def test_share_files_and_resource_marker(colcon_install):
+    share = os.path.join(colcon_install, PACKAGE, 'share')
+    for rel in ('spindle_sim_ros/package.xml',
+                'spindle_sim_ros/config/spindle.yaml',
+                'spindle_sim_ros/launch/spindle.launch.py',
+                'ament_index/resource_index/packages/spindle_sim_ros'):
+        assert os.path.isfile(os.path.join(share, rel)), rel
+    assert os.path.isfile(os.path.join(colcon_install, 'setup.bash'))
+
+
+def test_installed_python_package_is_importable(colcon_install):
+    env = installed_env(colcon_install)
+    code = ('import spindle_sim_ros.model, os; '
+            'print(os.path.dirname(spindle_sim_ros.__file__))')
+    out = subprocess.run([sys.executable, '-c', code], env=env, cwd='/',
+                         capture_output=True, text=True, timeout=120,
+                         check=True).stdout.strip()
+    assert out == os.path.join(site_packages(colcon_install), PACKAGE)
+
+
+def test_share_directory_found_through_ament_index(colcon_install):
+    code = ('from ament_index_python.packages import '
+            'get_package_share_directory as g; '
+            "print(g('spindle_sim_ros'))")
+    out = subprocess.run([sys.executable, '-c', code],
+                         env=installed_env(colcon_install), cwd='/',
+                         capture_output=True, text=True, timeout=120,
+                         check=True).stdout.strip()
+    assert out == os.path.join(colcon_install, PACKAGE, 'share', PACKAGE)
+
+
+def test_sourcing_setup_bash_gives_the_same_paths(colcon_install):
+    script = (f'source {colcon_install}/setup.bash && '
+              'echo "$PYTHONPATH" && echo "$AMENT_PREFIX_PATH"')
+    env = {'PATH': os.environ['PATH'], 'HOME': os.environ.get('HOME', '/')}
+    lines = subprocess.run(['bash', '-c', script], env=env,
+                           capture_output=True, text=True, timeout=60,
+                           check=True).stdout.splitlines()
+    assert site_packages(colcon_install) in lines[0].split(os.pathsep)
+    assert os.path.join(colcon_install, PACKAGE) in lines[1].split(os.pathsep)
+
+
+@pytest.mark.skipif(
+    not os.path.isfile(os.path.join(ROOT, PACKAGE, 'cli', 'modal.py')),
+    reason='spindle_sim_ros/cli/modal.py does not exist yet')
+def test_installed_modal_prints_eight_eigenfrequencies(colcon_install):
+    exe = os.path.join(colcon_install, PACKAGE, 'lib', PACKAGE, 'modal')
+    result = subprocess.run([exe, '--json'], env=installed_env(colcon_install),
+                            cwd='/', capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stderr
+    doc = json.loads(result.stdout)
+    freqs = doc['eigenfrequencies_hz']
+    assert len(freqs) == 8
+    assert all(isinstance(f, (int, float)) for f in freqs)
