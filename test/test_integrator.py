@@ -26,61 +26,10 @@ The Newmark integrator: analytic invariants and an independent reference.
 
 import numpy as np
 import pytest
-import scipy.integrate
 
 from spindle_sim_ros.model import Commands, SpindleConfig, SpindleModel
 from spindle_sim_ros.model import kernel
-from spindle_sim_ros.model.drive import load_torque, mesh_stiffness, \
-    motor_torque
-
-
-def reference_rhs(model, commands):
-    """Return f(t, y) of the model as a first-order ODE, y = [phi, W, u, v]."""
-    st, c = model.structure, model.config
-    cmd = model.command_vector(commands)
-    p = model.params
-    m, k0, g, r = st.mass, st.k0, st.mesh_vector, st.rigid_mode
-    rho, beta = st.ratio, model.damping_beta
-    share = m * r / st.rigid_inertia
-
-    def rhs(_t, y):
-        phi, omega, u, v = y[0], y[1], y[2:10], y[10:18]
-        cm = motor_torque(omega, cmd[kernel.C_OMEGA_SYNC], p[kernel.P_TB],
-                          c.motor.breakdown_slip, c.motor.a, c.motor.b)
-        tl = load_torque(rho * omega, c.load.pump_coefficient,
-                         cmd[kernel.C_EXTRA_TORQUE], c.load.reversal_speed)
-        force = np.zeros(8)
-        force[0], force[5], force[6], force[7] = \
-            cm, cmd[kernel.C_FORCE_X], cmd[kernel.C_FORCE_Y], tl
-        force -= share * (r @ force)
-        ke = mesh_stiffness(phi, c.gear.z1, c.mesh.stiffness_single,
-                            c.mesh.stiffness_double, c.gear.contact_ratio,
-                            c.mesh.transition_fraction)
-        stiff = k0 + ke * np.outer(g, g)
-        acc = (force - stiff @ (u + beta * v)) / m
-        return np.concatenate(([omega, (cm - rho * tl) / c.motor.
-                                equivalent_inertia], v, acc))
-    return rhs
-
-
-def reference_run(model, duration, commands=Commands()):
-    """Integrate from rest with DOP853 and return the signals at samples."""
-    n = int(round(duration * model.rate))
-    t_eval = np.arange(n) / model.rate
-    sol = scipy.integrate.solve_ivp(reference_rhs(model, commands),
-                                    (0.0, t_eval[-1]), np.zeros(18),
-                                    method='DOP853', rtol=1e-10, atol=1e-16,
-                                    t_eval=t_eval)
-    assert sol.success
-    y = sol.y
-    g = model.structure.mesh_vector
-    return {'motor_speed': y[1] + y[10], 'rb1_y': y[4], 'rb2_x': y[7],
-            'mesh_deflection': g @ y[2:10]}
-
-
-def deflection(run, model):
-    """Mesh deflection lambda from the mesh force and stiffness signals."""
-    return run['mesh_force'] / run['mesh_stiffness']
+from spindle_sim_ros.model.reference import reference_run
 
 
 @pytest.fixture(scope='module')

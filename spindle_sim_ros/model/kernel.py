@@ -71,11 +71,15 @@ N_CHANNELS = len(CHANNELS)
 
 def block_product_py(mat, vec, out):
     """Set ``out = mat @ vec`` for a matrix with the BLOCK_PAIRS pattern."""
-    for n in range(4):
-        i = BLOCK_PAIRS[n][0]
-        j = BLOCK_PAIRS[n][1]
-        out[i] = mat[i, i] * vec[i] + mat[i, j] * vec[j]
-        out[j] = mat[j, i] * vec[i] + mat[j, j] * vec[j]
+    # unrolled over BLOCK_PAIRS: this runs twice per step
+    out[0] = mat[0, 0] * vec[0] + mat[0, 3] * vec[3]
+    out[3] = mat[3, 0] * vec[0] + mat[3, 3] * vec[3]
+    out[1] = mat[1, 1] * vec[1] + mat[1, 2] * vec[2]
+    out[2] = mat[2, 1] * vec[1] + mat[2, 2] * vec[2]
+    out[4] = mat[4, 4] * vec[4] + mat[4, 7] * vec[7]
+    out[7] = mat[7, 4] * vec[4] + mat[7, 7] * vec[7]
+    out[5] = mat[5, 5] * vec[5] + mat[5, 6] * vec[6]
+    out[6] = mat[6, 5] * vec[5] + mat[6, 6] * vec[6]
 
 
 def drive_torques_py(omega, p, cmd):
@@ -96,17 +100,18 @@ def elastic_force_py(cm, tl, cmd, r, mr_over_jr, f):
     F holds the motor torque on th11, the cutting forces on x2, y2 and the
     load torque on th22 (positive: it opposes the negative wheel rotation).
     """
+    f_motor = cm
+    f_load = tl
+    # r . F with r = [1, 0, 0, 1, -rho, 0, 0, -rho]: the cutting forces do
+    # no rigid work
+    rf = r[0] * f_motor + r[5] * cmd[C_FORCE_X] + r[6] * cmd[C_FORCE_Y] \
+        + r[7] * f_load
     for i in range(8):
-        f[i] = 0.0
-    f[0] = cm
-    f[5] = cmd[C_FORCE_X]
-    f[6] = cmd[C_FORCE_Y]
-    f[7] = tl
-    rf = 0.0
-    for i in range(8):
-        rf += r[i] * f[i]
-    for i in range(8):
-        f[i] -= mr_over_jr[i] * rf
+        f[i] = -mr_over_jr[i] * rf
+    f[0] += f_motor
+    f[5] += cmd[C_FORCE_X]
+    f[6] += cmd[C_FORCE_Y]
+    f[7] += f_load
 
 
 def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x):
