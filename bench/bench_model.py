@@ -103,8 +103,8 @@ def main():
         print(json.dumps(result, indent=2))
         return
     print(f'{"integrator":44} {"sim s / CPU s":>14}')
-    print(f'{"Newmark (this package), " + str(int(result["internal_step_hz"])) + " Hz step, median":44} '
-          f'{result["newmark_real_time_factor_median"]:14.1f}')
+    label = f'Newmark (this package), {result["internal_step_hz"]:.0f} Hz step, median'
+    print(f'{label:44} {result["newmark_real_time_factor_median"]:14.1f}')
     print(f'{"  spread over " + str(len(newmark)) + " runs (min - max)":44} '
           f'{min(newmark):6.1f} - {max(newmark):.1f}')
     print(f'{"solve_ivp DOP853 rtol 1e-10":44} {ivp_tight:14.4f}')

@@ -12,9 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-The ``modal`` and ``batch`` tools, run as a user runs them (subprocess).
-"""
+"""The ``modal`` and ``batch`` tools, run as a user runs them (subprocess)."""
 
 import json
 import os

@@ -146,8 +146,8 @@ def test_static_equilibrium_under_constant_torque():
     x = state.x
     force = np.zeros(8)
     force[0], force[7] = x[kernel.X_CM], x[kernel.X_TL]
-    force -= st.mass * st.rigid_mode / st.rigid_inertia * (st.rigid_mode
-                                                            @ force)
+    share = st.mass * st.rigid_mode / st.rigid_inertia
+    force -= share * (st.rigid_mode @ force)
     stiff = st.mean_stiffness()
     # K is singular along the rigid mode: add r^T M u = 0
     aug = np.vstack([stiff, st.mass * st.rigid_mode])

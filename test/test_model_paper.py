@@ -29,7 +29,7 @@ import scipy.signal
 
 from spindle_sim_ros.model import SpindleConfig, SpindleModel
 from spindle_sim_ros.model.calibration import PAPER_NOMINAL_RPM, \
-    PAPER_RUN_UP_S, TABLE3_HZ, run_up_time
+    PAPER_RUN_UP_S, run_up_time, TABLE3_HZ
 from spindle_sim_ros.model.structure import eigenfrequencies
 
 FS = 25600.0
@@ -43,7 +43,7 @@ def model():
 
 @pytest.fixture(scope='module')
 def paper_run(model):
-    """The paper's scenario: motor energised at t = 0 from rest, pump load."""
+    """Run the paper's scenario: motor energised at t = 0 from rest, pump load."""
     return model.run(1.0)
 
 

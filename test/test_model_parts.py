@@ -13,8 +13,10 @@
 # limitations under the License.
 
 """
-The model's laws one by one: motor (eq. 19-20), cutting (eq. 16-17), mesh
-stiffness (eq. 1-2), Hertz bearings (eq. 4-10), structure symmetry.
+The model's laws one by one.
+
+Motor (eq. 19-20), cutting (eq. 16-17), mesh stiffness (eq. 1-2), Hertz
+bearings (eq. 4-10), structure symmetry.
 """
 
 import math

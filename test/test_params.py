@@ -12,9 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Parameters: one definition feeds validation, YAML loading and overrides.
-"""
+"""Parameters: one definition feeds validation, YAML loading and overrides."""
 
 import dataclasses
 import math
@@ -24,7 +22,7 @@ import pytest
 from spindle_sim_ros.model import ParameterError, SpindleConfig, SpindleModel
 from spindle_sim_ros.model.config_io import dump_parameter_file, \
     load_config, read_parameter_file
-from spindle_sim_ros.model.params import COMPONENTS, all_fields
+from spindle_sim_ros.model.params import all_fields, COMPONENTS
 
 
 def test_every_field_has_units_description_bounds():

@@ -30,8 +30,8 @@ import time
 
 import numpy as np
 
-from ..model import Commands, NumericalError, SpindleModel, SIGNALS
 from .common import add_config_arguments, config_from_args, fail, parse
+from ..model import Commands, NumericalError, SIGNALS, SpindleModel
 
 
 def run_batch(model, duration, block_size=25600, progress=True):

@@ -34,7 +34,7 @@ def node_parameter_names() -> Iterable[str]:
 def add_config_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--params`` and ``--set`` to a parser."""
     parser.add_argument('--params', metavar='FILE',
-                        help='ROS parameter file (the node\'s YAML, e.g. '
+                        help="ROS parameter file (the node's YAML, e.g. "
                         'config/spindle.yaml)')
     parser.add_argument('--set', metavar='NAME=VALUE', action='append',
                         default=[], dest='assignments',

@@ -22,9 +22,9 @@ Usage: ``ros2 run spindle_sim_ros modal [--json] [--params FILE]
 import argparse
 import json
 
+from .common import add_config_arguments, config_from_args, parse
 from ..model.calibration import TABLE3_HZ
 from ..model.structure import build_structure, eigenfrequencies
-from .common import add_config_arguments, config_from_args, parse
 
 
 def main(argv=None):

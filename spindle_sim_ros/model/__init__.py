@@ -21,8 +21,8 @@ The public entry points are :class:`SpindleConfig` (parameters),
 """
 
 from .params import ParameterError, SpindleConfig
-from .simulator import Block, Commands, NumericalError, SpindleModel, \
-    SpindleState, SIGNALS
+from .simulator import Block, Commands, NumericalError, SIGNALS, \
+    SpindleModel, SpindleState
 
 __all__ = ['Block', 'Commands', 'NumericalError', 'ParameterError',
            'SIGNALS', 'SpindleConfig', 'SpindleModel', 'SpindleState']

@@ -81,6 +81,14 @@ def static_deflection(load, psi, hertz_constant, clearance,
     ----------
     load : array_like, shape (2,)
         Load (Wx, Wy) on the shaft, N; the balls must push back with -load.
+    psi : ndarray
+        Ball angles, rad.
+    hertz_constant, clearance, contact_angle : float
+        As :func:`hertz_force`.
+    tol : float
+        Relative force residual at which to stop.
+    max_iter : int
+        Newton iterations at most.
 
     Returns
     -------

@@ -164,6 +164,8 @@ def fit_eigenfrequencies(config: SpindleConfig,
         Eight frequencies, Hz, the first the rigid mode (ignored).
     starts : int
         Random restarts of the local least-squares search.
+    seed : int
+        Seed of the restarts' random start points.
 
     Returns
     -------

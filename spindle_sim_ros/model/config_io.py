@@ -25,8 +25,8 @@ from typing import Any, Dict, Iterable, Optional
 
 import yaml
 
-from .params import ParameterError, SpindleConfig, all_fields, \
-    iter_fields, parse_assignments, with_values
+from .params import all_fields, iter_fields, ParameterError, \
+    parse_assignments, SpindleConfig, with_values
 
 
 def _flatten(prefix: str, node: Any, out: Dict[str, Any]) -> None:

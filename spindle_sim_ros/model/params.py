@@ -32,8 +32,8 @@ description (see also :mod:`spindle_sim_ros.model.calibration`).
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
+import math
 from typing import Any, Dict, Iterable, Iterator, Mapping, Tuple
 
 
@@ -62,14 +62,16 @@ def spec(default, units: str, description: str, lo=None, hi=None,
         What the value means, with the paper's equation or table.
     lo, hi : float, optional
         Inclusive bounds (``lo`` exclusive when ``lo_open``).
+    lo_open : bool
+        True when ``lo`` itself is not allowed.
     runtime : bool
         True when the value may change while the model runs (the node
         accepts it through ``ros2 param set``).
 
     """
-    return field(default=default, metadata=dict(
-        units=units, description=description, lo=lo, hi=hi,
-        runtime=runtime, lo_open=lo_open))
+    return field(default=default, metadata={
+        'units': units, 'description': description, 'lo': lo, 'hi': hi,
+        'runtime': runtime, 'lo_open': lo_open})
 
 
 @dataclass(frozen=True)
@@ -292,7 +294,7 @@ class SpindleConfig:
 
     @property
     def dt(self) -> float:
-        """Internal integration step, s."""
+        """Return the internal integration step, s."""
         return 1.0 / (self.sensor.daq_rate_hz * self.integrator.oversampling)
 
     def flat(self) -> Dict[str, Any]:
@@ -309,7 +311,7 @@ class FieldInfo:
     """Descriptor of one parameter, as the node and the CLI present it."""
 
     name: str
-    type: type
+    type: type  # noqa: A003 (the parameter's Python type)
     default: Any
     units: str
     description: str

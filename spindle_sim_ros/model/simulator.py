@@ -33,7 +33,7 @@ import numpy as np
 from . import kernel
 from .drive import cutting_forces, motor_torque, synchronous_speed
 from .params import ParameterError, SpindleConfig
-from .structure import Structure, build_structure
+from .structure import build_structure, Structure
 
 SIGNALS = ('t',) + kernel.CHANNELS
 
