@@ -21,9 +21,10 @@ runs against the compiled one) and compiled with ``numba.njit`` when numba
 imports; without numba the twins are used, about 100 times slower.
 
 Formulation (see README, "Model"): the rigid rotation of the drive follows
-eq. 22 with the equivalent inertia J, integrated with the trapezoidal rule
-(Newmark average acceleration on one DOF) and a fixed number of
-fixed-point iterations for the speed-dependent torques. The 8-DOF elastic
+eq. 22 with the equivalent inertia J, integrated once per DAQ sample with
+the acceleration linear in time over the sample and a fixed number of
+fixed-point iterations for the speed-dependent torques; the mesh phase is
+interpolated from it at every internal step. The 8-DOF elastic
 motion ``u`` about that rotation obeys eq. 11,
 ``M u'' + C(t) u' + K(t) u = P F(t)``, where ``P`` removes from the applied
 torques the share that accelerates the whole train rigidly (that share
