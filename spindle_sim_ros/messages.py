@@ -1,0 +1,415 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Model blocks to ROS messages, shared by the node and the bag writer.
+
+:class:`BlockEncoder` turns each :class:`~spindle_sim_ros.model.Block` into
+the messages of design.md section 4 (``vibration``, ``truth``,
+``accel/<sensor>``, ``joint_states``, ``mesh_force``). It needs no node:
+the ``sim`` node publishes what it returns, and an offline writer can
+serialize the same messages into a rosbag.
+
+Conventions:
+
+- Stamps are simulated time: sample ``i`` is at ``i / daq_rate_hz``
+  seconds, rounded to the nanosecond (see :func:`sample_times_ns`).
+- PointCloud2 is encoded with numpy (``sensor_msgs_py`` is not on PyPI):
+  one point per sample, height 1, little-endian, dense.
+- The Imu stream is the hot path (two sensors x 1600 messages/s), so its
+  messages are CDR-serialized in one numpy operation per block and
+  published as bytes; :class:`ImuEncoder` checks its layout against
+  rclpy's own serializer once and falls back to message objects if the
+  two ever differ.
+"""
+
+import array
+from fractions import Fraction
+from typing import Dict, List, Sequence, Tuple, Union
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+import numpy as np
+from sensor_msgs.msg import Imu, JointState, PointCloud2, PointField
+from std_msgs.msg import Header
+
+from .model import Block, SpindleConfig
+from .model.daq import Decimator
+from .model.kernel import CHANNELS
+
+#: accelerometers: name -> model channels of its x and y axes (m/s^2)
+SENSORS: Dict[str, Tuple[str, str]] = {
+    'rb1': ('rb1_ax', 'rb1_ay'),
+    'rb2': ('rb2_ax', 'rb2_ay'),
+}
+
+#: truth channels stored as float64: the angles grow without bound, and
+#: float32 would lose 0.03 rad after an hour at 1440 rpm
+TRUTH_FLOAT64 = ('t', 'motor_angle', 'spindle_angle')
+
+_POINTFIELD_TYPES = {
+    np.dtype('<f4'): PointField.FLOAT32,
+    np.dtype('<f8'): PointField.FLOAT64,
+    np.dtype('<i4'): PointField.INT32,
+    np.dtype('<u1'): PointField.UINT8,
+}
+
+Message = Union[object, bytes]
+
+
+# -- time ----------------------------------------------------------------
+
+def sample_times_ns(index: Union[int, np.ndarray], rate: float) -> np.ndarray:
+    """
+    Return the time of global sample indices in integer nanoseconds.
+
+    Exact for any index: the first index is converted with rational
+    arithmetic, the others are offsets from it (small, exact in float64),
+    so a day-long run keeps nanosecond stamps.
+    """
+    index = np.atleast_1d(np.asarray(index, dtype=np.int64))
+    if index.size == 0:
+        return index
+    base = int(index[0])
+    rate_q = Fraction(rate)
+    base_ns = base * 10 ** 9 / rate_q
+    base_int = int(base_ns)  # floor: indices are >= 0
+    frac = float(base_ns - base_int)
+    offset = np.rint((index - base) * (1e9 / rate) + frac).astype(np.int64)
+    return base_int + offset
+
+
+def ns_to_time(ns: int) -> Time:
+    """Return a ``builtin_interfaces/Time`` for integer nanoseconds."""
+    ns = int(ns)
+    return Time(sec=ns // 10 ** 9, nanosec=ns % 10 ** 9)
+
+
+def index_to_time(index: int, rate: float) -> Time:
+    """Return the stamp of global sample ``index`` at ``rate`` Hz."""
+    return ns_to_time(int(sample_times_ns(index, rate)[0]))
+
+
+# -- PointCloud2 -----------------------------------------------------------
+
+def encode_cloud(header: Header, columns: Sequence[Tuple[str, np.ndarray]]
+                 ) -> PointCloud2:
+    """
+    Encode equally long 1-D columns as an unorganised PointCloud2.
+
+    Parameters
+    ----------
+    header : std_msgs/Header
+        Stamp and frame of the cloud.
+    columns : sequence of (name, array)
+        One field per column, in this order, with the array's dtype
+        (float32, float64, int32 or uint8, stored little-endian).
+
+    """
+    dtype = np.dtype([(name, np.asarray(col).dtype.newbyteorder('<'))
+                      for name, col in columns])
+    n = len(columns[0][1]) if columns else 0
+    rec = np.empty(n, dtype=dtype)
+    for name, col in columns:
+        rec[name] = col
+    msg = PointCloud2()
+    msg.header = header
+    msg.height = 1
+    msg.width = n
+    msg.fields = [PointField(name=name, offset=dtype.fields[name][1],
+                             datatype=_POINTFIELD_TYPES[dtype.fields[name][0]],
+                             count=1) for name in dtype.names]
+    msg.is_bigendian = False
+    msg.point_step = dtype.itemsize
+    msg.row_step = dtype.itemsize * n
+    # array('B') is the field's own type: assigned without a per-byte check
+    msg.data = array.array('B', rec.tobytes())
+    msg.is_dense = True
+    return msg
+
+
+_NUMPY_TYPES = {PointField.INT8: 'i1', PointField.UINT8: 'u1',
+                PointField.INT16: 'i2', PointField.UINT16: 'u2',
+                PointField.INT32: 'i4', PointField.UINT32: 'u4',
+                PointField.FLOAT32: 'f4', PointField.FLOAT64: 'f8'}
+
+
+def decode_cloud(msg: PointCloud2) -> np.ndarray:
+    """Return a PointCloud2's points as a numpy structured array."""
+    order = '>' if msg.is_bigendian else '<'
+    dtype = np.dtype({'names': [f.name for f in msg.fields],
+                      'formats': [order + _NUMPY_TYPES[f.datatype]
+                                  for f in msg.fields],
+                      'offsets': [f.offset for f in msg.fields],
+                      'itemsize': msg.point_step})
+    return np.frombuffer(bytes(msg.data), dtype=dtype,
+                         count=msg.width * msg.height)
+
+
+# -- Imu -------------------------------------------------------------------
+
+def imu_message(stamp: Time, frame_id: str, ax: float, ay: float) -> Imu:
+    """
+    Return one accelerometer sample as sensor_msgs/Imu.
+
+    Orientation and angular velocity are not measured: element 0 of their
+    covariance is -1, as the message definition asks. The linear
+    acceleration covariance is all zeros ("unknown"): the model's
+    accelerations are noise-free. The z axis (along the shaft) is not
+    modelled and is 0.
+    """
+    msg = Imu()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.orientation_covariance[0] = -1.0
+    msg.angular_velocity_covariance[0] = -1.0
+    msg.linear_acceleration.x = float(ax)
+    msg.linear_acceleration.y = float(ay)
+    return msg
+
+
+class ImuEncoder:
+    """
+    Serialize many Imu samples of one sensor at once (CDR, as bytes).
+
+    The message has a fixed layout once its frame_id is fixed, so a block
+    of samples is a numpy array of copies of one template with the stamp
+    and the x/y acceleration written into each row. Publishing bytes
+    (``publisher.publish(bytes)``) skips rclpy's per-message conversion.
+
+    Parameters
+    ----------
+    frame_id : str
+        Frame of every message.
+
+    """
+
+    def __init__(self, frame_id: str):
+        self.frame_id = frame_id
+        template = imu_message(Time(), frame_id, 0.0, 0.0)
+        self._template = np.frombuffer(_serialize(template), np.uint8)
+        # XCDR1 little endian: 4-byte encapsulation header, then the
+        # payload, aligned relative to its start. Header: sec, nanosec,
+        # string length (incl. NUL) and chars; then 37 float64 (orientation
+        # 4, its covariance 9, angular velocity 3, its covariance 9, linear
+        # acceleration 3, ...), the first aligned to 8.
+        payload_end_of_string = 12 + len(frame_id.encode()) + 1
+        first_double = -(-payload_end_of_string // 8) * 8
+        accel = 4 + first_double + 8 * (4 + 9 + 3 + 9)
+        self._dtype = np.dtype({'names': ['sec', 'nanosec', 'ax', 'ay'],
+                                'formats': ['<i4', '<u4', '<f8', '<f8'],
+                                'offsets': [4, 8, accel, accel + 8],
+                                'itemsize': len(self._template)})
+        # check the layout once against rclpy's serializer
+        self.raw = self._template[:4].tobytes() == b'\x00\x01\x00\x00'
+        if self.raw:
+            probe = imu_message(Time(sec=123, nanosec=456789), frame_id,
+                                -1.25e3, 6.5e-2)
+            mine = self.encode(np.array([123 * 10 ** 9 + 456789]),
+                               np.array([-1.25e3]), np.array([6.5e-2]))
+            # compare decoded (Fast CDR leaves padding bytes undefined)
+            self.raw = len(mine[0]) == len(self._template) and \
+                _deserialize(mine[0], Imu) == probe
+
+    def encode(self, times_ns: np.ndarray, ax: np.ndarray, ay: np.ndarray
+               ) -> List[Message]:
+        """
+        Return one serialized Imu (bytes) per sample.
+
+        Falls back to Imu message objects when the CDR layout check of the
+        constructor failed (another RMW's serialization).
+        """
+        times_ns = np.asarray(times_ns, dtype=np.int64)
+        if not self.raw:
+            return [imu_message(ns_to_time(ns), self.frame_id, x, y)
+                    for ns, x, y in zip(times_ns, ax, ay)]
+        n = len(times_ns)
+        size = len(self._template)
+        raw = np.tile(self._template, n)
+        rec = raw.view(self._dtype)
+        rec['sec'] = times_ns // 10 ** 9
+        rec['nanosec'] = times_ns % 10 ** 9
+        rec['ax'] = ax
+        rec['ay'] = ay
+        data = raw.tobytes()
+        return [data[k * size:(k + 1) * size] for k in range(n)]
+
+
+def _serialize(msg) -> bytes:
+    from rclpy.serialization import serialize_message
+    return serialize_message(msg)
+
+
+def _deserialize(data: bytes, msg_type):
+    from rclpy.serialization import deserialize_message
+    return deserialize_message(data, msg_type)
+
+
+# -- diagnostics -------------------------------------------------------------
+
+def diagnostic_status(name: str, hardware_id: str,
+                      level: Union[int, bytes], message: str,
+                      values: Dict[str, object]) -> DiagnosticStatus:
+    """
+    Return a DiagnosticStatus with ``values`` as string key-values.
+
+    ``level`` is ``DiagnosticStatus.OK`` (a bytes constant) or an int.
+    """
+    if isinstance(level, int):
+        level = bytes([level])
+    return DiagnosticStatus(
+        level=level, name=name, message=message,
+        hardware_id=hardware_id,
+        values=[KeyValue(key=k, value=_kv_text(v)) for k, v in values.items()])
+
+
+def _kv_text(value: object) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        return f'{value:.6g}'
+    return str(value)
+
+
+def diagnostic_array(stamp: Time, statuses: Sequence[DiagnosticStatus]
+                     ) -> DiagnosticArray:
+    """Return a DiagnosticArray of ``statuses`` stamped ``stamp``."""
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp
+    msg.status = list(statuses)
+    return msg
+
+
+# -- the block encoder -------------------------------------------------------
+
+class BlockEncoder:
+    """
+    Turn consecutive model blocks into the node's messages.
+
+    Parameters
+    ----------
+    config : SpindleConfig
+        Gives the DAQ and Imu rates.
+    frame_prefix : str
+        Prepended to every frame_id.
+
+    Notes
+    -----
+    The encoder holds the anti-alias filter state of the Imu streams, so
+    blocks must be fed in order without gaps (as ``model.advance`` gives
+    them). Frames: ``<prefix>rb1`` / ``<prefix>rb2`` (accelerometers on the
+    bearing housings, x/y radial as the model's), ``<prefix>spindle``
+    (vibration, truth, joint_states) and ``<prefix>mesh_line_of_action``
+    (mesh force, x along the line of action).
+
+    """
+
+    def __init__(self, config: SpindleConfig, frame_prefix: str = ''):
+        self.rate = config.sensor.daq_rate_hz
+        self.imu_rate = config.sensor.imu_rate_hz
+        self.frame_spindle = frame_prefix + 'spindle'
+        self.frame_mesh = frame_prefix + 'mesh_line_of_action'
+        self.sensor_frames = {s: frame_prefix + s for s in SENSORS}
+        self._accel_cols = [CHANNELS.index(ch) for s in SENSORS
+                            for ch in SENSORS[s]]
+        self.decimator = Decimator(self.rate, self.imu_rate,
+                                   len(self._accel_cols))
+        self.imu = {s: ImuEncoder(f) for s, f in self.sensor_frames.items()}
+        self._next_index = None
+
+    def reset(self) -> None:
+        """Forget the filter history (the next block may start anywhere)."""
+        self.decimator.reset()
+        self._next_index = None
+
+    def header(self, index: int, frame_id: str) -> Header:
+        """Return a header stamped at sample ``index``."""
+        return Header(stamp=index_to_time(index, self.rate),
+                      frame_id=frame_id)
+
+    def vibration(self, block: Block) -> PointCloud2:
+        """Return every accelerometer sample of the block (one point each)."""
+        n = len(block)
+        columns = [('t', np.arange(n) / self.rate)]
+        for sensor, (cx, cy) in SENSORS.items():
+            columns.append((f'{sensor}_x', block[cx].astype(np.float32)))
+            columns.append((f'{sensor}_y', block[cy].astype(np.float32)))
+        return encode_cloud(self.header(block.start_index, self.frame_spindle),
+                            columns)
+
+    def truth(self, block: Block) -> PointCloud2:
+        """Return every model signal of the block at the DAQ rate."""
+        n = len(block)
+        columns = [('t', np.arange(n) / self.rate)]
+        for k, name in enumerate(CHANNELS):
+            dtype = np.float64 if name in TRUTH_FLOAT64 else np.float32
+            columns.append((name, block.data[:, k].astype(dtype)))
+        return encode_cloud(self.header(block.start_index, self.frame_spindle),
+                            columns)
+
+    def accel(self, block: Block) -> Dict[str, List[Message]]:
+        """Return the anti-aliased, decimated Imu messages per sensor."""
+        if self._next_index is None:
+            # the filter's sample 0 is this block's first sample
+            self._offset = block.start_index
+        elif block.start_index != self._next_index:
+            raise ValueError(f'block starts at sample {block.start_index},'
+                             f' expected {self._next_index}')
+        self._next_index = block.start_index + len(block)
+        index, y = self.decimator.process(block.data[:, self._accel_cols])
+        times = sample_times_ns(index + self._offset, self.rate)
+        out = {}
+        for k, sensor in enumerate(SENSORS):
+            out[sensor] = self.imu[sensor].encode(times, y[:, 2 * k],
+                                                  y[:, 2 * k + 1])
+        return out
+
+    def joint_states(self, block: Block) -> JointState:
+        """Return motor and spindle angle, speed and torque at the last sample."""
+        last = len(block) - 1
+        msg = JointState()
+        msg.header = self.header(block.start_index + last, self.frame_spindle)
+        msg.name = ['motor', 'spindle']
+        row = block.data[last]
+        idx = CHANNELS.index
+        msg.position = [float(row[idx('motor_angle')]),
+                        float(row[idx('spindle_angle')])]
+        msg.velocity = [float(row[idx('motor_speed')]),
+                        float(row[idx('spindle_speed')])]
+        msg.effort = [float(row[idx('motor_torque')]),
+                      float(row[idx('load_torque')])]
+        return msg
+
+    def mesh_force(self, block: Block) -> WrenchStamped:
+        """Return the block's mean mesh force, stamped at its first sample."""
+        msg = WrenchStamped()
+        msg.header = self.header(block.start_index, self.frame_mesh)
+        msg.wrench.force.x = float(np.mean(block['mesh_force']))
+        return msg
+
+    def encode(self, block: Block) -> Dict[str, Union[object, List[Message]]]:
+        """
+        Return every message of one block by relative topic name.
+
+        ``accel/<sensor>`` map to lists (one message per Imu sample, as
+        bytes or Imu), the other topics to one message each.
+        """
+        out = {'vibration': self.vibration(block),
+               'truth': self.truth(block),
+               'joint_states': self.joint_states(block),
+               'mesh_force': self.mesh_force(block)}
+        for sensor, msgs in self.accel(block).items():
+            out[f'accel/{sensor}'] = msgs
+        return out
