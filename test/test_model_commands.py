@@ -26,7 +26,7 @@ RPM = 60.0 / (2.0 * math.pi)
 
 @pytest.fixture(scope='module')
 def steady():
-    """A model and a state that has run up (0.5 s)."""
+    """Return a model and a state that has run up (0.5 s)."""
     model = SpindleModel()
     state = model.initial_state()
     model.run(0.5, state=state)
