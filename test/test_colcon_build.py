@@ -47,6 +47,15 @@ def test_share_files_and_resource_marker(colcon_install):
     assert os.path.isfile(os.path.join(colcon_install, 'setup.bash'))
 
 
+def test_every_config_file_is_installed(colcon_install):
+    share = os.path.join(colcon_install, PACKAGE, 'share', PACKAGE)
+    for dirpath, _, filenames in os.walk(os.path.join(ROOT, 'config')):
+        for name in filenames:
+            if name.endswith('.yaml'):
+                rel = os.path.relpath(os.path.join(dirpath, name), ROOT)
+                assert os.path.isfile(os.path.join(share, rel)), rel
+
+
 def test_installed_python_package_is_importable(colcon_install):
     env = installed_env(colcon_install)
     code = ('import spindle_sim_ros.model, os; '
