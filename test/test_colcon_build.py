@@ -22,8 +22,11 @@ tested by running the file it would run:
 
 import json
 import os
+import selectors
+import signal
 import subprocess
 import sys
+import time
 
 from conftest import installed_env, PACKAGE, ROOT, site_packages
 import pytest
@@ -101,3 +104,32 @@ def test_installed_modal_prints_eight_eigenfrequencies(colcon_install):
     freqs = doc['eigenfrequencies_hz']
     assert len(freqs) == 8
     assert all(isinstance(f, (int, float)) for f in freqs)
+
+
+@pytest.mark.skipif(
+    not os.path.isfile(os.path.join(ROOT, PACKAGE, 'node.py')),
+    reason='spindle_sim_ros/node.py does not exist yet')
+def test_installed_sim_starts_and_stops_on_sigint(colcon_install):
+    exe = os.path.join(colcon_install, PACKAGE, 'lib', PACKAGE, 'sim')
+    proc = subprocess.Popen([exe], env=installed_env(colcon_install),
+                            cwd='/', stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    output = []
+    try:
+        selector = selectors.DefaultSelector()
+        selector.register(proc.stdout, selectors.EVENT_READ)
+        deadline = time.monotonic() + 120
+        while not any('[spindle_sim]' in line for line in output):
+            remaining = deadline - time.monotonic()
+            assert remaining > 0, 'no log line from sim:\n' + ''.join(output)
+            if selector.select(timeout=remaining):
+                line = proc.stdout.readline()
+                assert line, 'sim exited early:\n' + ''.join(output)
+                output.append(line)
+        proc.send_signal(signal.SIGINT)
+        rest, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0, ''.join(output) + rest
