@@ -63,7 +63,6 @@ class NodeParams:
         'virtual_spindle', '', 'hardware_id of the diagnostics status')
 
 
-
 def node_fields() -> Dict[str, FieldInfo]:
     """Return the :class:`FieldInfo` of every node parameter by name."""
     out = {}
