@@ -58,8 +58,8 @@ from .model import Commands, NumericalError, ParameterError, \
     SpindleConfig, SpindleModel
 from .model.config_io import read_parameter_file
 from .model.kernel import C_OMEGA_SYNC
-from .model.params import FieldInfo, all_fields, coerce
-from .node_params import NodeParams, node_fields, node_params_from
+from .model.params import all_fields, coerce, FieldInfo
+from .node_params import node_fields, node_params_from
 
 NODE_NAME = 'spindle_sim'
 

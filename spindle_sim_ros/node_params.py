@@ -28,7 +28,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Dict
 
-from .model.params import FieldInfo, ParameterError, coerce, spec
+from .model.params import coerce, FieldInfo, ParameterError, spec
 
 
 @dataclass(frozen=True)

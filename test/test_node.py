@@ -43,11 +43,10 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState, PointCloud2
-from std_msgs.msg import Float64
-from std_srvs.srv import Trigger
-
 from spindle_sim_ros.messages import decode_cloud
 from spindle_sim_ros.model import SpindleConfig
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
 
 DEFAULTS = SpindleConfig()
 RATE = DEFAULTS.sensor.daq_rate_hz
@@ -255,9 +254,10 @@ def live(sim_exe, tmp_path_factory):
         if sim.proc.poll() is None:
             sim.stop(signal.SIGKILL)
         probe.close()
-    return dict(msgs=probe.msgs, recv=probe.recv, graph=graph, subs=subs,
-                services=services, start=start_sim_time, rec=rec_start, response=response,
-                code=code, log=log, descr=descr)
+    return {'msgs': probe.msgs, 'recv': probe.recv, 'graph': graph,
+            'subs': subs, 'services': services, 'start': start_sim_time,
+            'rec': rec_start, 'response': response, 'code': code, 'log': log,
+            'descr': descr}
 
 
 def test_every_topic_with_its_documented_type(live):
