@@ -71,3 +71,17 @@
     sensor:
       daq_rate_hz: 25600.0  # [Hz] [1000, 200000] Hz
       imu_rate_hz: 1600.0  # [Hz] [10, 25600] Hz
+    fault:
+      gear_kind: 'none'  # one of 'none', 'crack', 'pit'
+      gear_wheel: 'pinion'  # one of 'pinion', 'wheel'
+      gear_tooth: 0  # [0, 399]
+      gear_severity: 0.3  # [0, 1]
+      gear_onset: 0.0  # [s] [0, 1e+06] s
+      gear_growth_rate: 0.0  # [1/s] [0, 10] 1/s
+      bearing_kind: 'none'  # one of 'none', 'outer', 'inner', 'ball'
+      bearing_location: 'rb1'  # one of 'rb1', 'rb2'
+      bearing_depth: 5e-06  # [m] [0, 0.001] m
+      bearing_width: 0.001  # [m] (1e-05, 0.02] m
+      bearing_angle: 0.0  # [deg] [-180, 180] deg
+      bearing_onset: 0.0  # [s] [0, 1e+06] s
+      bearing_growth_rate: 0.0  # [m/s] [0, 0.001] m/s

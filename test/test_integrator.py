@@ -85,16 +85,17 @@ def test_compiled_kernel_matches_python_twin():
     st = model.structure
     cmd = model.command_vector(Commands(load_torque=3.0))
     x0 = model.initial_state().x
+    fp = model.faults.vector(0.0)  # healthy
     results = []
     for advance in (kernel.advance, kernel.advance_py):
         x = x0.copy()
         kernel.consistent_state_py(model.params, cmd, st.mass, st.k0,
                                    st.mesh_vector, st.rigid_mode,
-                                   model._mr_over_jr, x)
+                                   model._mr_over_jr, x, fp)
         out = np.empty((300, kernel.N_CHANNELS))
         advance(300, model.params, cmd, st.mass, st.k0, st.mesh_vector,
                 st.rigid_mode, model._mr_over_jr, model._ainv, model._w,
-                model._gw, x, out)
+                model._gw, x, out, fp)
         results.append((x, out))
     # fastmath lets the compiler reorder sums, and the Newmark
     # acceleration a0 (u_new - u) - ... cancels digits: agree to 1e-8 of

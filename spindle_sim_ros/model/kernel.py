@@ -32,8 +32,18 @@ drives eq. 22), so ``u`` carries vibration only. ``K(t) = K0 + k_e(t) g g^T``
 and ``C(t) = beta K(t)``: the effective Newmark matrix is a constant plus a
 rank-one term, solved by Sherman-Morrison with a precomputed inverse, which
 makes a step cost two 8x8 products instead of a factorisation.
+
+Faults (:mod:`spindle_sim_ros.model.faults`) enter through the fault
+vector ``fp`` (layout ``F_*``). A gear tooth fault lowers ``k_e(t)``
+while the faulty tooth pair is in contact, so it stays inside the
+rank-one term; a bearing spall adds the force that the lost ball
+deflection of eq. 8 removes from the Hertz force of eq. 4, evaluated
+explicitly at a displacement predicted to the end of the step. All fault
+terms sit behind one branch on ``fp[F_ANY]``: the healthy step costs what
+it did before.
 """
 
+import math
 import types
 
 import numpy as np
@@ -53,11 +63,13 @@ N_PARAMS = 19
 (C_MOTOR_ON, C_OMEGA_SYNC, C_EXTRA_TORQUE, C_FORCE_X, C_FORCE_Y) = range(5)
 N_COMMANDS = 5
 # state vector layout: rigid angle, speed, acceleration; u, v, a (8 each);
-# motor torque, load torque and mesh stiffness at the current time
+# motor torque, load torque and mesh stiffness at the current time; the
+# mesh stiffness the gear fault removes and the spall force magnitude
 X_PHI, X_OMEGA, X_ALPHA = 0, 1, 2
 X_U, X_V, X_A = 3, 11, 19
 X_CM, X_TL, X_KE = 27, 28, 29
-N_STATE = 30
+X_GEAR_LOSS, X_SPALL = 30, 31
+N_STATE = 32
 
 # K0 couples only these pairs of DOFs (shaft torsion, bearing x-y), so K0
 # and the Newmark matrix a0 M + s K0 are block diagonal in 2x2 blocks
@@ -66,8 +78,18 @@ BLOCK_PAIRS = ((0, 3), (1, 2), (4, 7), (5, 6))
 CHANNELS = ('motor_speed', 'spindle_speed', 'motor_angle', 'spindle_angle',
             'motor_torque', 'load_torque', 'mesh_stiffness', 'mesh_force',
             'transmission_error', 'rb1_x', 'rb1_y', 'rb2_x', 'rb2_y',
-            'rb1_ax', 'rb1_ay', 'rb2_ax', 'rb2_ay')
+            'rb1_ax', 'rb1_ay', 'rb2_ax', 'rb2_ay',
+            'gear_fault_stiffness_loss', 'spall_force')
 N_CHANNELS = len(CHANNELS)
+
+# fault vector layout (filled by faults.fault_vector)
+(F_ANY, F_GEAR_ON, F_GEAR_PIT, F_GEAR_WHEEL, F_GEAR_TOOTH, F_GEAR_SEV,
+ F_Z2, F_BRG_ON, F_BRG_DOF, F_BRG_KIND, F_DEPTH, F_WIDTH, F_ANGLE,
+ F_NBALLS, F_KH, F_CLR, F_COS_CA, F_OFF_X, F_OFF_Y, F_CAGE, F_SPIN,
+ F_SHAFT) = range(22)
+N_FAULT = 22
+# bearing spall kinds (F_BRG_KIND)
+SPALL_OUTER, SPALL_INNER, SPALL_BALL = 1, 2, 3
 
 
 def block_product_py(mat, vec, out):
@@ -81,6 +103,135 @@ def block_product_py(mat, vec, out):
     out[7] = mat[7, 4] * vec[4] + mat[7, 7] * vec[7]
     out[5] = mat[5, 5] * vec[5] + mat[5, 6] * vec[6]
     out[6] = mat[6, 5] * vec[5] + mat[6, 6] * vec[6]
+
+
+def raised_step_py(z, width):
+    """Return a raised-cosine step: 0 below -width/2, 1 above width/2."""
+    if z <= -0.5 * width:
+        return 0.0
+    if z >= 0.5 * width:
+        return 1.0
+    return 0.5 * (1.0 - math.cos(math.pi * (z + 0.5 * width) / width))
+
+
+def tooth_pair_stiffness_py(x, single_only, k_single, k_double, eps, trans):
+    """
+    Return the stiffness carried by one tooth pair, N/m.
+
+    ``x`` is the pair's position in mesh periods since it entered the mesh
+    (eq. 2): it carries ``k_double / 2`` while it shares the load with the
+    pair before it (``0 <= x < eps - 1``) or after it (``1 <= x < eps``) and
+    ``k_single`` alone in between; the ramps are the raised cosines of
+    ``drive.mesh_stiffness``, so the pairs in contact add up to exactly
+    k_e(t). ``single_only`` keeps only the single-contact part (a pit near
+    the pitch line).
+    """
+    single = raised_step(x - (eps - 1.0), trans) - raised_step(x - 1.0, trans)
+    if single_only:
+        return k_single * single
+    return 0.5 * k_double * (raised_step(x, trans) - raised_step(x - eps,
+                                                                 trans)) \
+        + (k_single - 0.5 * k_double) * single
+
+
+def gear_fault_loss_py(phi, p, fp):
+    """
+    Return the mesh stiffness the faulty tooth removes at pinion angle phi.
+
+    Pair ``j`` enters the mesh when the rigid pinion angle reaches
+    ``2 pi j / Z1``; its pinion tooth is ``j mod Z1`` and its wheel tooth
+    the one at the mesh point then, ``round(j rho Z2 / Z1) mod Z2`` from the
+    wheel angle ``rho phi`` (with the tooth-count ratio rho = Z1/Z2 that
+    would be ``j mod Z2``; the paper's base radii give rho = 0.4545, not
+    0.5). Only the pairs ``j`` around ``Z1 phi / 2 pi`` can be in contact.
+    """
+    z1 = p[P_Z1]
+    m = z1 * phi / (2.0 * math.pi)
+    j0 = math.floor(m)
+    wheel = fp[F_GEAR_WHEEL] > 0.5
+    single_only = fp[F_GEAR_PIT] > 0.5
+    loss = 0.0
+    for dj in range(-1, 2):
+        j = j0 + dj
+        if wheel:
+            z = fp[F_Z2]
+            n = math.floor(j * p[P_RHO] * z / z1 + 0.5)
+        else:
+            z = z1
+            n = j
+        if n - z * math.floor(n / z) == fp[F_GEAR_TOOTH]:
+            loss += tooth_pair_stiffness(m - j, single_only, p[P_KS],
+                                         p[P_KD], p[P_EPS], p[P_TRANS])
+    return fp[F_GEAR_SEV] * loss
+
+
+def spall_force_py(u, phi, fp, force):
+    """
+    Set ``force`` to the change of the bearing force that a spall makes.
+
+    Ball j sits at ``psi_j = cage + 2 pi j / n`` (cage angle = FTF ratio
+    times the shaft angle) and is compressed by
+    ``delta_j = (x cos psi_j + y sin psi_j) cos alpha0 - d`` (eq. 5-6 in
+    the plane), the shaft displacement (x, y) being ``u`` plus the offset
+    from the linearised to the Hertz static deflection. Inside the spall
+    the deflection loses the half-sine ``C_r`` of eq. 8 and the ball force
+    of eq. 4 drops: ``force = F(delta - C_r) - F(delta)`` (only the
+    defect's share; the healthy bearing stays linearised in K0).
+
+    Parameters
+    ----------
+    u : ndarray, shape (8,)
+        Elastic displacements.
+    phi : float
+        Rigid motor angle, rad.
+    fp : ndarray
+        Fault vector (``F_*``).
+    force : ndarray, shape (2,)
+        Output, N, on the bearing's (x, y) DOFs.
+
+    """
+    dof = int(fp[F_BRG_DOF])
+    dx = u[dof] + fp[F_OFF_X]
+    dy = u[dof + 1] + fp[F_OFF_Y]
+    shaft = fp[F_SHAFT] * phi
+    cage = fp[F_CAGE] * shaft
+    n_balls = int(fp[F_NBALLS])
+    kind = int(fp[F_BRG_KIND])
+    width = fp[F_WIDTH]
+    ca = fp[F_COS_CA]
+    two_pi = 2.0 * math.pi
+    fx = 0.0
+    fy = 0.0
+    for j in range(n_balls):
+        psi = cage + two_pi * j / n_balls
+        if kind == SPALL_BALL:
+            if j > 0:
+                break
+            # the spall on ball 0 meets the outer race and, half a spin
+            # later, the inner race: one contact per half spin revolution
+            a = fp[F_SPIN] * shaft + fp[F_ANGLE]
+            a -= math.pi * math.floor(a / math.pi)
+        else:
+            a = psi - fp[F_ANGLE]
+            if kind == SPALL_INNER:
+                a -= shaft
+            a -= two_pi * math.floor(a / two_pi)
+        if a >= width:
+            continue
+        cpsi = math.cos(psi)
+        spsi = math.sin(psi)
+        delta = (dx * cpsi + dy * spsi) * ca - fp[F_CLR]
+        if delta <= 0.0:
+            continue
+        reduced = delta - fp[F_DEPTH] * math.sin(math.pi * a / width)
+        lost = delta * math.sqrt(delta)
+        if reduced > 0.0:
+            lost -= reduced * math.sqrt(reduced)
+        # eq. 4 pushes back with -K delta^1.5 cos(alpha0) (cos, sin)
+        fx += fp[F_KH] * lost * ca * cpsi
+        fy += fp[F_KH] * lost * ca * spsi
+    force[0] = fx
+    force[1] = fy
 
 
 def drive_torques_py(omega, p, cmd):
@@ -115,7 +266,7 @@ def elastic_force_py(cm, tl, cmd, r, mr_over_jr, f):
     f[7] += f_load
 
 
-def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x):
+def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x, fp):
     """
     Make the accelerations of state ``x`` satisfy the equations of motion.
 
@@ -130,9 +281,22 @@ def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x):
     x[X_ALPHA] = (cm - p[P_RHO] * tl) / p[P_JEQ]
     ke = mesh_stiffness(x[X_PHI], p[P_Z1], p[P_KS], p[P_KD], p[P_EPS],
                         p[P_TRANS])
+    loss = 0.0
+    if fp[F_GEAR_ON] > 0.5:
+        loss = gear_fault_loss(x[X_PHI], p, fp)
+    ke -= loss
     x[X_KE] = ke
+    x[X_GEAR_LOSS] = loss
     f = np.zeros(8)
     elastic_force(cm, tl, cmd, r, mr_over_jr, f)
+    x[X_SPALL] = 0.0
+    if fp[F_BRG_ON] > 0.5:
+        fb = np.zeros(2)
+        spall_force(x[X_U:X_U + 8], x[X_PHI], fp, fb)
+        dof = int(fp[F_BRG_DOF])
+        f[dof] += fb[0]
+        f[dof + 1] += fb[1]
+        x[X_SPALL] = math.sqrt(fb[0] * fb[0] + fb[1] * fb[1])
     beta = p[P_BETA]
     y = np.zeros(8)
     gy = 0.0
@@ -146,7 +310,7 @@ def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x):
 
 
 def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
-               x, out):
+               x, out, fp):
     """
     Advance state ``x`` by ``n_samples`` DAQ samples, writing ``out``.
 
@@ -169,6 +333,8 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
         after the last sample.
     out : ndarray, shape (n_samples, N_CHANNELS)
         Signals at the sample times, SI units (see ``CHANNELS``).
+    fp : ndarray, shape (N_FAULT,)
+        Fault vector (layout ``F_*``), held over the block.
 
     """
     dt = p[P_DT]
@@ -190,6 +356,14 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
     cm = x[X_CM]
     tl = x[X_TL]
     ke = x[X_KE]
+    gear_loss = x[X_GEAR_LOSS]
+    spall = x[X_SPALL]
+    any_fault = fp[F_ANY] > 0.5
+    gear_on = fp[F_GEAR_ON] > 0.5
+    brg_on = fp[F_BRG_ON] > 0.5
+    dof = int(fp[F_BRG_DOF])
+    fb = np.zeros(2)
+    u_pred = np.zeros(8)
     f = np.zeros(8)
     y = np.zeros(8)
     b = np.zeros(8)
@@ -217,6 +391,8 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
         out[k, 14] = acc[2]
         out[k, 15] = acc[5]
         out[k, 16] = acc[6]
+        out[k, 17] = gear_loss
+        out[k, 18] = spall
         # rigid rotation, eq. 22, over one sample interval h: linear
         # acceleration in time (exact integral), fixed-point iteration for
         # the speed-dependent torques; it changes slowly enough that one
@@ -244,6 +420,21 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
             ke = mesh_stiffness(phi, p[P_Z1], p[P_KS], p[P_KD], p[P_EPS],
                                 p[P_TRANS])
             elastic_force(cm, tl, cmd, r, mr_over_jr, f)
+            if any_fault:
+                if gear_on:
+                    gear_loss = gear_fault_loss(phi, p, fp)
+                    ke -= gear_loss
+                if brg_on:
+                    # explicit: the spall force at the end of the step from
+                    # a displacement predicted to second order, so the
+                    # step stays linear (one Sherman-Morrison solve) and
+                    # the local error O(dt^3)
+                    for i in range(8):
+                        u_pred[i] = u[i] + dt * v[i] + 0.5 * dt * dt * acc[i]
+                    spall_force(u_pred, phi, fp, fb)
+                    f[dof] += fb[0]
+                    f[dof + 1] += fb[1]
+                    spall = math.sqrt(fb[0] * fb[0] + fb[1] * fb[1])
             # right-hand side of Newmark (gamma = 1/2, beta_N = 1/4) with
             # C = beta K(t): f + M (a0 u + a2 v + a) + beta K (a1 u + v)
             gy = 0.0
@@ -275,6 +466,8 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
     x[X_CM] = cm
     x[X_TL] = tl
     x[X_KE] = ke
+    x[X_GEAR_LOSS] = gear_loss
+    x[X_SPALL] = spall
     for i in range(8):
         x[X_U + i] = u[i]
         x[X_V + i] = v[i]
@@ -285,6 +478,10 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
 drive_torques = drive_torques_py
 elastic_force = elastic_force_py
 block_product = block_product_py
+raised_step = raised_step_py
+tooth_pair_stiffness = tooth_pair_stiffness_py
+gear_fault_loss = gear_fault_loss_py
+spall_force = spall_force_py
 
 
 def _compile():
@@ -311,7 +508,11 @@ def _compile():
         namespace[name] = numba.njit(cache=True, nogil=True)(fn)
     for name, fn in (('drive_torques', drive_torques_py),
                      ('elastic_force', elastic_force_py),
-                     ('block_product', block_product_py)):
+                     ('block_product', block_product_py),
+                     ('raised_step', raised_step_py),
+                     ('tooth_pair_stiffness', tooth_pair_stiffness_py),
+                     ('gear_fault_loss', gear_fault_loss_py),
+                     ('spall_force', spall_force_py)):
         namespace[name] = jit(fn)
     return jit(advance_py), jit(consistent_state_py)
 

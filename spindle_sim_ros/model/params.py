@@ -48,7 +48,7 @@ class ParameterError(ValueError):
 
 
 def spec(default, units: str, description: str, lo=None, hi=None,
-         runtime: bool = False, lo_open: bool = False):
+         runtime: bool = False, lo_open: bool = False, choices=()):
     """
     Declare one parameter field.
 
@@ -67,11 +67,13 @@ def spec(default, units: str, description: str, lo=None, hi=None,
     runtime : bool
         True when the value may change while the model runs (the node
         accepts it through ``ros2 param set``).
+    choices : tuple of str
+        For a str parameter: the allowed values (empty: any string).
 
     """
     return field(default=default, metadata={
         'units': units, 'description': description, 'lo': lo, 'hi': hi,
-        'runtime': runtime, 'lo_open': lo_open})
+        'runtime': runtime, 'lo_open': lo_open, 'choices': tuple(choices)})
 
 
 @dataclass(frozen=True)
@@ -258,6 +260,69 @@ class SensorParams:
         10.0, 25600.0, runtime=False)
 
 
+GEAR_FAULT_KINDS = ('none', 'crack', 'pit')
+BEARING_FAULT_KINDS = ('none', 'outer', 'inner', 'ball')
+
+
+@dataclass(frozen=True)
+class FaultParams:
+    """
+    Localised faults: one gear tooth fault and one bearing spall slot.
+
+    Both slots may be active at once. A fault is inactive before its onset
+    time; from then on its size grows linearly at its growth rate (see
+    :mod:`spindle_sim_ros.model.faults`, which also gives the ground truth
+    and the characteristic frequencies).
+    """
+
+    gear_kind: str = spec(
+        'none', '', "gear tooth fault: 'crack' removes the fraction "
+        "gear_severity of the faulty tooth pair's mesh stiffness over its "
+        "whole engagement, 'pit' only over its single-contact part (around "
+        "the pitch line); 'none' for a healthy gear", runtime=True,
+        choices=GEAR_FAULT_KINDS)
+    gear_wheel: str = spec(
+        'pinion', '', "which gear carries the faulty tooth: 'pinion' (motor "
+        "shaft) or 'wheel' (spindle shaft)", runtime=True,
+        choices=('pinion', 'wheel'))
+    gear_tooth: int = spec(0, '', 'index of the faulty tooth (0 is the '
+                           'tooth that enters the mesh at angle 0); must '
+                           'be below gear.z1 or gear.z2', 0, 399,
+                           runtime=True)
+    gear_severity: float = spec(
+        0.3, '', "fraction of the tooth pair's mesh stiffness lost at the "
+        'onset', 0.0, 1.0, runtime=True)
+    gear_onset: float = spec(0.0, 's', 'time from which the gear fault is '
+                             'present', 0.0, 1e6, runtime=True)
+    gear_growth_rate: float = spec(
+        0.0, '1/s', 'growth of the severity per second after the onset '
+        '(capped at 1)', 0.0, 10.0, runtime=True)
+    bearing_kind: str = spec(
+        'none', '', "bearing spall (eq. 8): on the 'outer' race, the "
+        "'inner' race or a 'ball'; 'none' for healthy bearings",
+        runtime=True, choices=BEARING_FAULT_KINDS)
+    bearing_location: str = spec(
+        'rb1', '', "faulty bearing: 'rb1' (pinion shaft) or 'rb2' (wheel "
+        'shaft)', runtime=True, choices=('rb1', 'rb2'))
+    bearing_depth: float = spec(
+        5e-6, 'm', 'spall depth at the onset: the peak of the half-sine loss '
+        'of ball deflection C_r of eq. 8', 0.0, 1e-3, runtime=True)
+    bearing_width: float = spec(
+        1e-3, 'm', 'spall length along the race (or the ball surface) '
+        'over which the half-sine extends', 1e-5, 0.02, runtime=True,
+        lo_open=True)
+    bearing_angle: float = spec(
+        0.0, 'deg', 'outer race: spall position from the centre of the load '
+        'zone; inner race: its position at t = 0 (it turns with the '
+        'shaft); ball: spin angle of the spall at t = 0', -180.0, 180.0,
+        runtime=True)
+    bearing_onset: float = spec(0.0, 's', 'time from which the spall is '
+                                'present', 0.0, 1e6, runtime=True)
+    bearing_growth_rate: float = spec(
+        0.0, 'm/s', 'growth of the spall depth per second after the onset',
+        0.0, 1e-3, runtime=True)
+
+
 COMPONENTS: Dict[str, type] = {
     'motor': MotorParams,
     'load': LoadParams,
@@ -269,6 +334,7 @@ COMPONENTS: Dict[str, type] = {
     'cutting': CuttingParams,
     'integrator': IntegratorParams,
     'sensor': SensorParams,
+    'fault': FaultParams,
 }
 
 
@@ -286,6 +352,7 @@ class SpindleConfig:
     cutting: CuttingParams = field(default_factory=CuttingParams)
     integrator: IntegratorParams = field(default_factory=IntegratorParams)
     sensor: SensorParams = field(default_factory=SensorParams)
+    fault: FaultParams = field(default_factory=FaultParams)
 
     def __post_init__(self):
         for comp in COMPONENTS:
@@ -319,9 +386,12 @@ class FieldInfo:
     hi: Any
     runtime: bool
     lo_open: bool
+    choices: Tuple[str, ...] = ()
 
     def range_text(self) -> str:
         """Return the allowed range as text, e.g. ``[1, 400] Hz``."""
+        if self.type is str and self.choices:
+            return 'one of ' + ', '.join(repr(c) for c in self.choices)
         if self.type is bool or self.type is str:
             return self.type.__name__
         left = '(' if self.lo_open else '['
@@ -338,7 +408,8 @@ def component_fields(comp: str) -> Iterator[FieldInfo]:
                         default=f.default, units=md['units'],
                         description=md['description'], lo=md['lo'],
                         hi=md['hi'], runtime=md['runtime'],
-                        lo_open=md['lo_open'])
+                        lo_open=md['lo_open'],
+                        choices=md.get('choices', ()))
 
 
 def all_fields() -> Dict[str, FieldInfo]:
@@ -373,9 +444,12 @@ def coerce(info: FieldInfo, value: Any) -> Any:
             return value.lower() == 'true'
         raise ParameterError(info.name, value, 'expected true or false')
     if t is str:
-        if isinstance(value, str):
-            return value
-        raise ParameterError(info.name, value, 'expected a string')
+        if not isinstance(value, str):
+            raise ParameterError(info.name, value, 'expected a string')
+        if info.choices and value not in info.choices:
+            raise ParameterError(info.name, value,
+                                 f'expected {info.range_text()}')
+        return value
     if isinstance(value, bool):
         raise ParameterError(info.name, value,
                              f'expected a number in {info.range_text()}')
@@ -421,6 +495,12 @@ def check_consistency(config: SpindleConfig) -> None:
         raise ParameterError('bearing.ball_diameter', b.ball_diameter,
                              'must be smaller than bearing.pitch_diameter '
                              f'({b.pitch_diameter:g})')
+    f, g = config.fault, config.gear
+    teeth = g.z1 if f.gear_wheel == 'pinion' else g.z2
+    if f.gear_tooth >= teeth:
+        raise ParameterError('fault.gear_tooth', f.gear_tooth,
+                             f'the {f.gear_wheel} has {teeth} teeth '
+                             f'(0 ... {teeth - 1})')
     s = config.sensor
     ratio = s.daq_rate_hz / s.imu_rate_hz
     if abs(ratio - round(ratio)) > 1e-9:

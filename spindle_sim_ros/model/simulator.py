@@ -32,6 +32,7 @@ import numpy as np
 
 from . import kernel
 from .drive import cutting_forces, motor_torque, synchronous_speed
+from .faults import FaultSchedule
 from .params import ParameterError, SpindleConfig
 from .structure import build_structure, Structure
 
@@ -89,18 +90,23 @@ class SpindleState:
         motor torque, load torque and mesh stiffness at that time.
     commands : ndarray or None
         The command vector the accelerations in ``x`` are consistent with.
+    faults : ndarray or None
+        The fault vector (``kernel.F_*``) they are consistent with.
 
     """
 
     sample_index: int = 0
     x: np.ndarray = field(default_factory=lambda: np.zeros(kernel.N_STATE))
     commands: Optional[np.ndarray] = None
+    faults: Optional[np.ndarray] = None
 
     def copy(self) -> 'SpindleState':
         """Return an independent copy."""
         return SpindleState(self.sample_index, self.x.copy(),
                             None if self.commands is None
-                            else self.commands.copy())
+                            else self.commands.copy(),
+                            None if self.faults is None
+                            else self.faults.copy())
 
     @property
     def motor_speed(self) -> float:
@@ -178,6 +184,7 @@ class SpindleModel:
         self.structure: Structure = build_structure(self.config)
         self._check_motor_law()
         self.params = self._parameter_vector()
+        self.faults = FaultSchedule(self.config)
         self._prepare_solver()
 
     # -- construction ------------------------------------------------------
@@ -284,17 +291,22 @@ class SpindleModel:
 
         """
         state = SpindleState()
-        self._sync(state, self.command_vector(commands or Commands()))
+        self._sync(state, self.command_vector(commands or Commands()),
+                   self.faults.vector(0.0))
         return state
 
-    def _sync(self, state: SpindleState, cmd: np.ndarray) -> None:
-        if state.commands is not None and np.array_equal(cmd, state.commands):
+    def _sync(self, state: SpindleState, cmd: np.ndarray,
+              fp: np.ndarray) -> None:
+        if state.commands is not None and np.array_equal(cmd, state.commands) \
+                and state.faults is not None \
+                and np.array_equal(fp, state.faults):
             return
         st = self.structure
         kernel.consistent_state(self.params, cmd, st.mass, st.k0,
                                 st.mesh_vector, st.rigid_mode,
-                                self._mr_over_jr, state.x)
+                                self._mr_over_jr, state.x, fp)
         state.commands = cmd.copy()
+        state.faults = fp.copy()
 
     def advance(self, state: SpindleState, n_samples: int,
                 commands: Optional[Commands] = None) -> Block:
@@ -327,15 +339,22 @@ class SpindleModel:
             raise ValueError(f'n_samples must be >= 1, got {n_samples}')
         cmd = self.command_vector(commands or Commands())
         before = state.copy()
-        self._sync(state, cmd)
         out = np.empty((int(n_samples), kernel.N_CHANNELS))
         st = self.structure
-        kernel.advance(int(n_samples), self.params, cmd, st.mass, st.k0,
-                       st.mesh_vector, st.rigid_mode, self._mr_over_jr,
-                       self._ainv, self._w, self._gw, state.x, out)
+        start, stop = state.sample_index, state.sample_index + int(n_samples)
+        # a fault's onset or growth step splits the block (FaultSchedule)
+        edges = [start] + self.faults.breakpoints(start, stop, self.rate) \
+            + [stop]
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            fp = self.faults.vector(lo / self.rate)
+            self._sync(state, cmd, fp)
+            kernel.advance(hi - lo, self.params, cmd, st.mass, st.k0,
+                           st.mesh_vector, st.rigid_mode, self._mr_over_jr,
+                           self._ainv, self._w, self._gw, state.x,
+                           out[lo - start:hi - start], fp)
         if not (np.isfinite(state.x).all() and np.isfinite(out).all()):
-            state.sample_index, state.x, state.commands = \
-                before.sample_index, before.x, before.commands
+            state.sample_index, state.x, state.commands, state.faults = \
+                before.sample_index, before.x, before.commands, before.faults
             raise NumericalError('the model state became non-finite at '
                                  f't = {before.sample_index / self.rate:.6f}'
                                  ' s')

@@ -1,0 +1,323 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Faults: gear tooth cracks and pits, bearing spalls, and their ground truth.
+
+The fault parameters are ``fault.*`` (:class:`~.params.FaultParams`). This
+module turns them into the kernel's fault vector (layout ``kernel.F_*``)
+at a given time, computes the characteristic frequencies that a condition
+monitor looks for, and lists the active faults as ground truth labels.
+
+Gear tooth faults lower the mesh stiffness while the faulty tooth pair is
+in contact (``kernel.gear_fault_loss_py``): once per revolution of the
+faulty gear, so the spectrum gains sidebands at that shaft's rotation
+frequency around the mesh frequency and its harmonics.
+
+Bearing spalls follow eq. 8 of the paper: a ball passing the spall loses
+a half-sine ``C_r`` of its deflection. The ball positions come from the
+cage angle, which turns at the fundamental train frequency (FTF) for a
+fixed outer race, so a ball passes an outer race spall at BPFO, an inner
+race spall (turning with the shaft) at BPFI, and a spall on a ball, which
+spins at BSF relative to the cage, meets a race twice per spin
+revolution (2 BSF), modulated at FTF:
+
+* FTF  = f_s / 2 (1 - (d / D) cos alpha0)
+* BPFO = n f_s / 2 (1 - (d / D) cos alpha0)
+* BPFI = n f_s / 2 (1 + (d / D) cos alpha0)
+* BSF  = f_s D / (2 d) (1 - ((d / D) cos alpha0)^2)
+
+with the shaft frequency f_s, n balls of diameter d on the pitch diameter
+D. RB1 carries the motor (pinion) shaft, f_s = Omega / 2 pi; RB2 the wheel
+shaft, f_s = rho Omega / 2 pi with rho = rb12 / rb21 (0.4545 with the
+base radii of Table 2; the tooth-count ratio Z1/Z2 would give 0.5).
+"""
+
+import math
+from typing import Dict, List
+
+import numpy as np
+
+from . import kernel
+from .bearing import ball_angles, linearised_stiffness, static_deflection
+from .params import SpindleConfig
+
+#: absolute DAQ sample grid on which a growing fault's size is updated
+#: (10 ms at 25.6 kHz: a block split costs microseconds)
+GROWTH_GRID = 256
+
+
+def bearing_frequencies(shaft_hz: float, n_balls: int, ball_diameter: float,
+                        pitch_diameter: float, contact_angle: float = 0.0
+                        ) -> Dict[str, float]:
+    """
+    Return the characteristic frequencies of a bearing with a fixed outer race.
+
+    Parameters
+    ----------
+    shaft_hz : float
+        Shaft (inner race) rotation frequency f_s, Hz; may be any
+        instantaneous value, e.g. during a run-up.
+    n_balls : int
+        Number of balls n.
+    ball_diameter, pitch_diameter : float
+        d and D, m.
+    contact_angle : float
+        alpha0, deg.
+
+    Returns
+    -------
+    dict
+        ``ftf``, ``bpfo``, ``bpfi``, ``bsf`` in Hz (formulas in the module
+        docstring).
+
+    """
+    r = ball_diameter / pitch_diameter * math.cos(math.radians(contact_angle))
+    f = abs(shaft_hz)
+    return {'ftf': 0.5 * f * (1.0 - r),
+            'bpfo': 0.5 * n_balls * f * (1.0 - r),
+            'bpfi': 0.5 * n_balls * f * (1.0 + r),
+            'bsf': f * pitch_diameter / (2.0 * ball_diameter) * (1.0 - r * r)}
+
+
+def shaft_frequency(config: SpindleConfig, location: str,
+                    motor_speed: float) -> float:
+    """
+    Return the rotation frequency of a shaft, Hz.
+
+    Parameters
+    ----------
+    config : SpindleConfig
+        Configuration (gear base radii).
+    location : str
+        ``'pinion'`` or ``'rb1'`` (motor shaft), ``'wheel'`` or ``'rb2'``
+        (spindle shaft).
+    motor_speed : float
+        Motor speed Omega, rad/s.
+
+    """
+    f = abs(motor_speed) / (2.0 * math.pi)
+    if location in ('wheel', 'rb2'):
+        g = config.gear
+        return f * g.base_radius_pinion / g.base_radius_wheel
+    return f
+
+
+def gear_severity(config: SpindleConfig, t: float) -> float:
+    """Return the gear fault's severity at time t (0 when not active)."""
+    f = config.fault
+    if f.gear_kind == 'none' or t < f.gear_onset:
+        return 0.0
+    return min(1.0, f.gear_severity + f.gear_growth_rate * (t - f.gear_onset))
+
+
+def bearing_depth(config: SpindleConfig, t: float) -> float:
+    """Return the spall depth at time t, m (0 when not active)."""
+    f = config.fault
+    if f.bearing_kind == 'none' or t < f.bearing_onset:
+        return 0.0
+    return f.bearing_depth + f.bearing_growth_rate * (t - f.bearing_onset)
+
+
+def _static_load(config: SpindleConfig, location: str) -> np.ndarray:
+    # as structure.build_structure: the mesh pushes the pinion against the
+    # line of action and the wheel along it
+    alpha = math.radians(config.gear.pressure_angle)
+    loa = np.array([math.sin(alpha), math.cos(alpha)])
+    sign = -1.0 if location == 'rb1' else 1.0
+    return sign * config.bearing.static_load * loa
+
+
+def hertz_offset(config: SpindleConfig, location: str) -> np.ndarray:
+    """
+    Return the Hertz minus the linearised static deflection of a bearing, m.
+
+    The 8-DOF displacement u of a bearing is that of the linearised model
+    (eq. 9-10), which carries the static load W at ``[k]^-1 W``; the Hertz
+    law carries it at the static deflection of eq. 4. Adding this offset
+    to u gives the displacement the Hertz law of the spall force sees.
+    """
+    b = config.bearing
+    load = _static_load(config, location)
+    kh = b.hertz_constant_rb1 if location == 'rb1' else b.hertz_constant_rb2
+    clr = b.clearance_rb1 if location == 'rb1' else b.clearance_rb2
+    ca = math.radians(b.contact_angle)
+    k_lin = linearised_stiffness(load, b.n_balls, kh, clr, ca)
+    positions = 16
+    d_hertz = np.mean([static_deflection(
+        load, ball_angles(b.n_balls, 2.0 * np.pi * i / positions / b.n_balls),
+        kh, clr, ca) for i in range(positions)], axis=0)
+    return d_hertz - np.linalg.solve(k_lin, load)
+
+
+class FaultSchedule:
+    """
+    The fault vector of one configuration as a function of time.
+
+    Parameters
+    ----------
+    config : SpindleConfig
+        Configuration; ``config.fault`` holds the faults.
+
+    """
+
+    def __init__(self, config: SpindleConfig):
+        self.config = config
+        f = config.fault
+        self.gear_active = f.gear_kind != 'none'
+        self.bearing_active = f.bearing_kind != 'none'
+        self.any = self.gear_active or self.bearing_active
+        self._base = np.zeros(kernel.N_FAULT)
+        self._base[kernel.F_BRG_DOF] = 1.0
+        if self.bearing_active:
+            self._bearing_base(config)
+
+    def _bearing_base(self, config: SpindleConfig) -> None:
+        f, b, g = config.fault, config.bearing, config.gear
+        fp = self._base
+        loc = f.bearing_location
+        fp[kernel.F_BRG_DOF] = 1.0 if loc == 'rb1' else 5.0
+        fp[kernel.F_BRG_KIND] = {'outer': kernel.SPALL_OUTER,
+                                 'inner': kernel.SPALL_INNER,
+                                 'ball': kernel.SPALL_BALL}[f.bearing_kind]
+        d, pd = b.ball_diameter, b.pitch_diameter
+        ca = math.cos(math.radians(b.contact_angle))
+        r = d / pd * ca
+        # the spall's length as an angle of what carries it past the
+        # contact: the outer/inner race contact circles, or the ball's spin
+        radius = {'outer': 0.5 * (pd + d), 'inner': 0.5 * (pd - d),
+                  'ball': 0.5 * d}[f.bearing_kind]
+        limit = math.pi if f.bearing_kind == 'ball' else 2.0 * math.pi
+        fp[kernel.F_WIDTH] = min(f.bearing_width / radius, 0.5 * limit)
+        load = _static_load(config, loc)
+        centre = math.atan2(load[1], load[0])
+        angle = math.radians(f.bearing_angle)
+        fp[kernel.F_ANGLE] = angle if f.bearing_kind == 'ball' else \
+            centre + angle
+        fp[kernel.F_NBALLS] = b.n_balls
+        fp[kernel.F_KH] = b.hertz_constant_rb1 if loc == 'rb1' else \
+            b.hertz_constant_rb2
+        fp[kernel.F_CLR] = b.clearance_rb1 if loc == 'rb1' else \
+            b.clearance_rb2
+        fp[kernel.F_COS_CA] = ca
+        fp[kernel.F_OFF_X], fp[kernel.F_OFF_Y] = hertz_offset(config, loc)
+        fp[kernel.F_CAGE] = 0.5 * (1.0 - r)
+        fp[kernel.F_SPIN] = pd / (2.0 * d) * (1.0 - r * r)
+        # the wheel shaft turns backwards in the DOF convention (structure)
+        fp[kernel.F_SHAFT] = 1.0 if loc == 'rb1' else \
+            -g.base_radius_pinion / g.base_radius_wheel
+
+    def vector(self, t: float) -> np.ndarray:
+        """Return the fault vector at time t, s."""
+        fp = self._base.copy()
+        f = self.config.fault
+        sev = gear_severity(self.config, t)
+        if sev > 0.0:
+            fp[kernel.F_GEAR_ON] = 1.0
+            fp[kernel.F_GEAR_PIT] = 1.0 if f.gear_kind == 'pit' else 0.0
+            fp[kernel.F_GEAR_WHEEL] = 1.0 if f.gear_wheel == 'wheel' else 0.0
+            fp[kernel.F_GEAR_TOOTH] = f.gear_tooth
+            fp[kernel.F_GEAR_SEV] = sev
+            fp[kernel.F_Z2] = self.config.gear.z2
+        depth = bearing_depth(self.config, t)
+        if depth > 0.0:
+            fp[kernel.F_BRG_ON] = 1.0
+            fp[kernel.F_DEPTH] = depth
+        fp[kernel.F_ANY] = max(fp[kernel.F_GEAR_ON], fp[kernel.F_BRG_ON])
+        return fp
+
+    def breakpoints(self, start: int, stop: int, rate: float) -> List[int]:
+        """
+        Return the sample indices in (start, stop) where the vector changes.
+
+        These are the onsets (first sample at or after the onset time) and,
+        while a fault grows, the multiples of :data:`GROWTH_GRID`, so the
+        samples do not depend on how a run is cut into blocks.
+        """
+        f = self.config.fault
+        points = set()
+        for active, onset, rate_ in (
+                (self.gear_active, f.gear_onset, f.gear_growth_rate),
+                (self.bearing_active, f.bearing_onset,
+                 f.bearing_growth_rate)):
+            if not active:
+                continue
+            first = int(math.ceil(onset * rate - 1e-9))
+            if start < first < stop:
+                points.add(first)
+            if rate_ > 0.0:
+                k = max(first, start) // GROWTH_GRID + 1
+                while k * GROWTH_GRID < stop:
+                    if k * GROWTH_GRID > first:
+                        points.add(k * GROWTH_GRID)
+                    k += 1
+        return sorted(points)
+
+
+def active_faults(config: SpindleConfig, t: float,
+                  motor_speed: float) -> List[Dict[str, object]]:
+    """
+    Return the ground truth: the faults active at time t.
+
+    Parameters
+    ----------
+    config : SpindleConfig
+        Configuration in force.
+    t : float
+        Time, s.
+    motor_speed : float
+        Motor speed Omega at t, rad/s; the characteristic frequencies
+        follow it (also during a run-up or a speed change).
+
+    Returns
+    -------
+    list of dict
+        One dict per active fault: ``name`` ('gear' or 'bearing'),
+        ``kind``, ``location`` ('pinion'/'wheel' or 'rb1'/'rb2'),
+        ``severity`` (gear: fraction of the tooth pair's stiffness lost;
+        bearing: spall depth, m), ``severity_units``, ``onset`` (s),
+        ``characteristic_frequency_hz`` (gear: rotation frequency of the
+        faulty gear, the sideband spacing; bearing: BPFO, BPFI or BSF of
+        the faulty bearing) and ``frequencies_hz`` (every related
+        frequency: shaft, mesh, FTF, BPFO, BPFI, BSF).
+
+    """
+    f, g, b = config.fault, config.gear, config.bearing
+    out = []
+    sev = gear_severity(config, t)
+    if sev > 0.0:
+        fs = shaft_frequency(config, f.gear_wheel, motor_speed)
+        out.append({
+            'name': 'gear', 'kind': f.gear_kind,
+            'location': f'{f.gear_wheel} tooth {f.gear_tooth}',
+            'severity': sev, 'severity_units': '',
+            'onset': f.gear_onset, 'characteristic_frequency_hz': fs,
+            'frequencies_hz': {
+                'shaft': fs,
+                'mesh': g.z1 * abs(motor_speed) / (2.0 * math.pi)}})
+    depth = bearing_depth(config, t)
+    if depth > 0.0:
+        fs = shaft_frequency(config, f.bearing_location, motor_speed)
+        freqs = bearing_frequencies(fs, b.n_balls, b.ball_diameter,
+                                    b.pitch_diameter, b.contact_angle)
+        key = {'outer': 'bpfo', 'inner': 'bpfi', 'ball': 'bsf'}[
+            f.bearing_kind]
+        freqs['shaft'] = fs
+        out.append({
+            'name': 'bearing', 'kind': f.bearing_kind,
+            'location': f.bearing_location, 'severity': depth,
+            'severity_units': 'm', 'onset': f.bearing_onset,
+            'characteristic_frequency_hz': freqs[key],
+            'frequencies_hz': freqs})
+    return out
