@@ -15,16 +15,26 @@
 """
 ``batch``: run the model offline, as fast as it goes.
 
-Usage: ``ros2 run spindle_sim_ros batch --duration S [--npz FILE]
-[--json] [--params FILE] [--set name=value ...]``.
+Usage: ``ros2 run spindle_sim_ros batch [--duration S] [--scenario FILE]
+[--npz FILE] [--out DIR] [--json] [--params FILE] [--set name=value ...]``.
 
-With no options but ``--duration`` and ``--npz`` it runs the paper's
-scenario: the motor energised at t = 0 from rest, pump load, no cutting
-(cutting only if ``cutting.enabled`` is set).
+Without a scenario it runs the paper's scenario: the motor energised at
+t = 0 from rest, pump load, no cutting (cutting only if ``cutting.enabled``
+is set). ``--scenario FILE`` scripts the run with timed events
+(:mod:`spindle_sim_ros.model.scenario`); its ``duration`` is the default
+of ``--duration``.
+
+``--out DIR`` writes a rosbag2 in MCAP storage with the node's topics
+(:class:`spindle_sim_ros.recording.BagRecorder`), in blocks of the node's
+``block_size`` (``--set block_size=N`` or the parameter file). Ctrl-C stops
+the run at the next block and leaves a complete, readable bag of what was
+simulated (exit code 130).
 """
 
 import argparse
 import json
+import os
+import signal
 import sys
 import time
 
@@ -32,38 +42,105 @@ import numpy as np
 
 from .common import add_config_arguments, config_from_args, fail, parse
 from ..model import Commands, NumericalError, SIGNALS, SpindleModel
+from ..model.config_io import read_parameter_file
+from ..model.params import ParameterError, parse_assignments
+from ..model.scenario import load_scenario, ScenarioError, ScenarioRunner
 
 
-def run_batch(model, duration, block_size=25600, progress=True):
+class Interrupted(Exception):
+    """SIGINT/SIGTERM arrived: stop at the next block boundary."""
+
+
+def node_params_from_args(args):
     """
-    Run ``duration`` seconds of the paper's scenario.
+    Return the node parameters (block size, frames) of ``--params``/``--set``.
+
+    Raises
+    ------
+    ParameterError
+        On a bad node parameter value.
+
+    """
+    from ..node_params import NODE_DEFAULTS, node_params_from
+    values = {}
+    if args.params:
+        values.update(read_parameter_file(args.params))
+    values.update(parse_assignments(args.assignments))
+    return node_params_from({k: v for k, v in values.items()
+                             if k in NODE_DEFAULTS})
+
+
+def run_batch(model, duration, block_size=25600, progress=True,
+              runner=None, sink=None, stop=None, keep=True):
+    """
+    Run ``duration`` seconds of the paper's scenario or of ``runner``.
+
+    Parameters
+    ----------
+    model : SpindleModel
+        Model at t = 0.
+    duration : float
+        Simulated time, s.
+    block_size : int
+        Samples per ``model.advance`` call (and per bag message).
+    progress : bool
+        Show a progress bar on stderr.
+    runner : ScenarioRunner, optional
+        Scenario to play; None: motor on from t = 0, default commands.
+    sink : callable, optional
+        ``sink(block, commands, model, achieved_rtf)`` for every block.
+    stop : callable, optional
+        Polled after every block; True ends the run early.
+    keep : bool
+        Return every sample; False returns only the last block's samples
+        (an hour-long bag run would otherwise hold 12 GB in memory), with
+        ``t`` still the true sample times.
 
     Returns
     -------
-    (dict, float)
-        Every signal of ``SIGNALS`` at the DAQ rate, and the wall time, s.
+    (dict, float, int)
+        Every signal of ``SIGNALS`` at the DAQ rate, the wall time, s, and
+        the number of samples simulated.
 
     """
     from tqdm import tqdm
     total = int(round(duration * model.rate))
-    state = model.initial_state(Commands())
+    commands = runner.initial if runner else Commands()
+    state = model.initial_state(
+        runner.initial_commands() if runner else commands)
     chunks = []
     start = time.perf_counter()
-    with tqdm(total=total, unit='sample', unit_scale=True,
-              disable=not progress, file=sys.stderr,
-              desc='simulating') as bar:
+    with tqdm(total=round(total / model.rate, 3), unit='sim s',
+              disable=not progress, file=sys.stderr, desc='simulating',
+              bar_format='{l_bar}{bar}| {n:.2f}/{total:.2f} sim s '
+              '[{elapsed}<{remaining}, {postfix}]') as bar:
         done = 0
         while done < total:
             n = min(block_size, total - done)
-            chunks.append(model.advance(state, n, Commands()).data)
+            if runner is not None:
+                model, commands, block = runner.advance(model, state, n,
+                                                        commands)
+            else:
+                block = model.advance(state, n, commands)
+            if keep or not chunks:
+                chunks.append(block.data)
+            else:
+                chunks[0] = block.data
             done += n
-            bar.update(n)
+            wall = time.perf_counter() - start
+            rtf = done / model.rate / wall if wall > 0 else 0.0
+            if sink is not None:
+                sink(block, commands, model, rtf)
+            bar.update(round(n / model.rate, 6))
+            bar.set_postfix_str(f'{rtf:.1f}x real time', refresh=False)
+            if stop is not None and stop():
+                break
     wall = time.perf_counter() - start
     data = np.concatenate(chunks) if chunks else np.empty((0, 17))
-    signals = {'t': np.arange(total) / model.rate}
+    signals = {'t': np.arange(done - len(data), done) / model.rate}
     for i, name in enumerate(SIGNALS[1:]):
         signals[name] = data[:, i]
-    return signals, wall
+    return signals, wall, done
 
 
 def main(argv=None):
@@ -72,45 +149,124 @@ def main(argv=None):
         prog='batch', description='Run the spindle model offline for '
         'DURATION seconds of simulated time, as fast as it can.')
     add_config_arguments(parser)
-    parser.add_argument('--duration', type=float, required=True,
-                        help='simulated time, s')
+    parser.add_argument('--duration', type=float,
+                        help="simulated time, s (default: the scenario's "
+                        'duration)')
+    parser.add_argument('--scenario', metavar='FILE',
+                        help='scenario file (YAML list of timed events; '
+                        'see config/scenarios/)')
     parser.add_argument('--npz', metavar='FILE',
                         help='write every signal at the DAQ rate (numpy '
                         '.npz, SI units, names as the truth topic)')
+    parser.add_argument('--out', metavar='DIR',
+                        help='write a rosbag2 (MCAP storage) with the '
+                        "node's topics into the new directory DIR")
+    parser.add_argument('--namespace', default='/',
+                        help="namespace of the bag's topics, as the "
+                        "node's __ns (default /)")
     parser.add_argument('--json', action='store_true',
                         help='print a JSON summary on stdout')
+    parser.add_argument('--progress', choices=('auto', 'on', 'off'),
+                        default='auto', help='progress bar on stderr '
+                        '(auto: when stderr is a terminal)')
     args = parse(parser, argv)
-    if not (args.duration > 0 and np.isfinite(args.duration)):
-        fail(f'--duration={args.duration}: must be a positive number of '
-             'seconds')
     config = config_from_args(args)
-    model = SpindleModel(config)
+    scenario = runner = None
+    if args.scenario:
+        try:
+            scenario = load_scenario(args.scenario, config)
+        except ScenarioError as err:
+            fail(str(err))
+        runner = ScenarioRunner(scenario, config.sensor.daq_rate_hz)
+    duration = args.duration
+    if duration is None:
+        duration = scenario.duration if scenario else None
+        if duration is None:
+            fail('--duration is required (or a scenario with a duration)')
+    if not (duration > 0 and np.isfinite(duration)):
+        fail(f'--duration={duration}: must be a positive number of '
+             'seconds')
     try:
-        signals, wall = run_batch(model, args.duration,
-                                  progress=sys.stderr.isatty())
+        node = node_params_from_args(args)
+    except ParameterError as err:
+        fail(str(err))
+    if args.out and os.path.exists(args.out):
+        fail(f'--out {args.out}: exists already (a bag is written into a '
+             'new directory)')
+    model = SpindleModel(config)
+    recorder = None
+    if args.out:
+        from ..recording import BagRecorder, META_SCENARIO
+        extra = {}
+        if scenario is not None:
+            with open(args.scenario, encoding='utf-8') as f:
+                extra[META_SCENARIO] = f.read()
+        recorder = BagRecorder(args.out, config, node.block_size,
+                               node.frame_prefix, node.hardware_id,
+                               node.publish_clock, args.namespace, extra)
+    interrupted = []
+
+    def on_signal(signum, frame):
+        if interrupted:  # a second Ctrl-C: stop now
+            raise KeyboardInterrupt
+        interrupted.append(signum)
+
+    old = {s: signal.signal(s, on_signal)
+           for s in (signal.SIGINT, signal.SIGTERM)}
+    progress = sys.stderr.isatty() if args.progress == 'auto' \
+        else args.progress == 'on'
+    block_size = node.block_size if recorder else 25600
+    try:
+        signals, wall, samples = run_batch(
+            model, duration, block_size=block_size, progress=progress,
+            runner=runner,
+            sink=recorder.write_block if recorder else None,
+            stop=lambda: bool(interrupted), keep=bool(args.npz))
     except NumericalError as err:
         fail(str(err), code=1)
+    finally:
+        # the bag must close whatever happened: its index is at the end
+        if recorder is not None:
+            recorder.close()
+        for s, handler in old.items():
+            signal.signal(s, handler)
     if args.npz:
         np.savez(args.npz, **signals)
     rpm = 60.0 / (2.0 * np.pi)
+    sim = samples / model.rate
     summary = {
-        'sim_seconds': args.duration,
+        'sim_seconds': sim,
         'wall_seconds': wall,
-        'real_time_factor': args.duration / wall if wall > 0 else None,
-        'samples': int(len(signals['t'])),
+        'real_time_factor': sim / wall if wall > 0 else None,
+        'samples': int(samples),
         'daq_rate_hz': model.rate,
-        'final_motor_rpm': float(signals['motor_speed'][-1] * rpm),
+        'final_motor_rpm': float(signals['motor_speed'][-1] * rpm)
+        if len(signals['t']) else 0.0,
         'npz': args.npz,
+        'scenario': args.scenario,
+        'interrupted': bool(interrupted),
     }
+    if recorder is not None:
+        size = recorder.size_bytes
+        summary.update({
+            'out': args.out,
+            'bag_bytes': size,
+            'bag_mb_per_sim_minute': size / 1e6 * 60.0 / sim if sim else None,
+            'messages': dict(recorder.counts),
+            'block_size': block_size,
+        })
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f'simulated {summary["sim_seconds"]:g} s in {wall:.2f} s '
+        print(f'simulated {sim:g} s in {wall:.2f} s '
               f'({summary["real_time_factor"]:.1f}x real time), '
               f'{summary["samples"]} samples at {model.rate:g} Hz; final '
               f'motor speed {summary["final_motor_rpm"]:.1f} rpm'
-              + (f'; wrote {args.npz}' if args.npz else ''))
-    return 0
+              + (f'; wrote {args.npz}' if args.npz else '')
+              + (f'; wrote {args.out} ({summary["bag_bytes"] / 1e6:.1f} MB)'
+                 if recorder else '')
+              + ('; interrupted' if interrupted else ''))
+    return 130 if interrupted else 0
 
 
 if __name__ == '__main__':  # pragma: no cover
