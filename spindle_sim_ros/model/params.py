@@ -260,6 +260,72 @@ class SensorParams:
         10.0, 25600.0, runtime=False)
 
 
+@dataclass(frozen=True)
+class AccelParams:
+    """
+    Accelerometer realism and the tachometer (:mod:`.sensors`).
+
+    The defaults are an ideal sensor (no noise, error or bias), so the
+    readings equal the model's accelerations until these are set.
+    """
+
+    seed: int = spec(0, '', 'seed of the sensor noise (numpy Generator): '
+                     'the same seed gives the same samples', 0, 2 ** 31 - 1)
+    rb1_location: str = spec(
+        'rb1', '', 'bearing housing the rb1 accelerometer is mounted on',
+        runtime=True, choices=('rb1', 'rb2'))
+    rb1_orientation: float = spec(
+        0.0, 'deg', 'angle of the rb1 sensor x axis from the bearing x '
+        'axis, in the x-y plane (y follows at +90 deg)', -180.0, 180.0,
+        runtime=True)
+    rb1_sensitivity_error: float = spec(
+        0.0, '', 'relative sensitivity error of rb1: reading = (1 + '
+        'error) x acceleration', -0.5, 0.5, runtime=True)
+    rb1_noise_density: float = spec(
+        0.0, 'm/s^2/sqrt(Hz)', 'white noise density of rb1 (one-sided '
+        'PSD = density^2; 1e-3 is about 100 ug/sqrt(Hz))', 0.0, 10.0,
+        runtime=True)
+    rb1_bias: float = spec(0.0, 'm/s^2', 'constant offset of both rb1 '
+                           'axes', -1000.0, 1000.0, runtime=True)
+    rb1_range: float = spec(
+        4905.0, 'm/s^2', 'measurement range of rb1: readings clip at '
+        '+/- range (4905 = 500 g)', 1.0, 1e6, runtime=True)
+    rb1_rate_hz: float = spec(
+        0.0, 'Hz', 'sample rate of rb1 in model.sensors (0: '
+        'sensor.daq_rate_hz); a lower rate must divide the DAQ rate and is '
+        'reached through the anti-alias filter of model.daq', 0.0, 200000.0)
+    rb2_location: str = spec(
+        'rb2', '', 'bearing housing the rb2 accelerometer is mounted on',
+        runtime=True, choices=('rb1', 'rb2'))
+    rb2_orientation: float = spec(
+        0.0, 'deg', 'angle of the rb2 sensor x axis from the bearing x '
+        'axis, in the x-y plane (y follows at +90 deg)', -180.0, 180.0,
+        runtime=True)
+    rb2_sensitivity_error: float = spec(
+        0.0, '', 'relative sensitivity error of rb2: reading = (1 + '
+        'error) x acceleration', -0.5, 0.5, runtime=True)
+    rb2_noise_density: float = spec(
+        0.0, 'm/s^2/sqrt(Hz)', 'white noise density of rb2 (one-sided '
+        'PSD = density^2; 1e-3 is about 100 ug/sqrt(Hz))', 0.0, 10.0,
+        runtime=True)
+    rb2_bias: float = spec(0.0, 'm/s^2', 'constant offset of both rb2 '
+                           'axes', -1000.0, 1000.0, runtime=True)
+    rb2_range: float = spec(
+        4905.0, 'm/s^2', 'measurement range of rb2: readings clip at '
+        '+/- range (4905 = 500 g)', 1.0, 1e6, runtime=True)
+    rb2_rate_hz: float = spec(
+        0.0, 'Hz', 'sample rate of rb2 in model.sensors (0: '
+        'sensor.daq_rate_hz); a lower rate must divide the DAQ rate and is '
+        'reached through the anti-alias filter of model.daq', 0.0, 200000.0)
+    tacho_shaft: str = spec(
+        'spindle', '', 'shaft of the once-per-revolution tachometer',
+        runtime=True, choices=('spindle', 'motor'))
+    tacho_width: float = spec(
+        10.0, 'deg', 'angle over which the tachometer pulse is high (the '
+        'reflective tape), from angle 0 of each revolution', 0.1, 180.0,
+        runtime=True)
+
+
 GEAR_FAULT_KINDS = ('none', 'crack', 'pit')
 BEARING_FAULT_KINDS = ('none', 'outer', 'inner', 'ball')
 
@@ -335,6 +401,7 @@ COMPONENTS: Dict[str, type] = {
     'integrator': IntegratorParams,
     'sensor': SensorParams,
     'fault': FaultParams,
+    'accel': AccelParams,
 }
 
 
@@ -353,6 +420,7 @@ class SpindleConfig:
     integrator: IntegratorParams = field(default_factory=IntegratorParams)
     sensor: SensorParams = field(default_factory=SensorParams)
     fault: FaultParams = field(default_factory=FaultParams)
+    accel: AccelParams = field(default_factory=AccelParams)
 
     def __post_init__(self):
         for comp in COMPONENTS:
@@ -502,6 +570,13 @@ def check_consistency(config: SpindleConfig) -> None:
                              f'the {f.gear_wheel} has {teeth} teeth '
                              f'(0 ... {teeth - 1})')
     s = config.sensor
+    for name in ('rb1', 'rb2'):
+        rate = getattr(config.accel, f'{name}_rate_hz')
+        ratio = s.daq_rate_hz / rate if rate > 0.0 else 1.0
+        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
+            raise ParameterError(f'accel.{name}_rate_hz', rate,
+                                 'must divide sensor.daq_rate_hz '
+                                 f'({s.daq_rate_hz:g}) into a whole number')
     ratio = s.daq_rate_hz / s.imu_rate_hz
     if abs(ratio - round(ratio)) > 1e-9:
         raise ParameterError('sensor.imu_rate_hz', s.imu_rate_hz,
