@@ -51,15 +51,13 @@ Before the first event the motor is off and the spindle at rest, so a
 scenario normally begins with ``{t: 0.0, start: true}``.
 
 Timing rule (the one that makes a batch run and a live run identical): an
-event takes effect at the first DAQ sample whose time is at or after its
-``t``, i.e. at sample ``ceil(t * daq_rate_hz)`` computed exactly in
-rational arithmetic on the float values. :meth:`ScenarioRunner.advance`
+event takes effect at the first DAQ sample ``k`` whose time ``k /
+daq_rate_hz`` is at or after its ``t`` (:func:`event_sample`). :meth:`ScenarioRunner.advance`
 splits a block at those samples, so the samples do not depend on the
 block size the caller uses.
 """
 
 from dataclasses import dataclass, field
-from fractions import Fraction
 import math
 from typing import Any, Dict, Iterator, List, Optional, Tuple
 
@@ -369,11 +367,17 @@ def event_sample(time: float, rate: float) -> int:
     """
     Return the index of the first sample at or after ``time``.
 
-    Exact: ``ceil(time * rate)`` in rational arithmetic on the two floats,
-    so ``t = 0.3`` at 25600 Hz is sample 7680 (not 7681, as the float
-    product 7680.000000000001 would give).
+    Sample ``k`` is at ``k / rate`` (float division, as ``Block.t`` and the
+    ``t`` of ``batch --npz`` give it), so ``t = 0.01`` at 1000 Hz is sample
+    10, although ``0.01 * 1000`` in exact arithmetic on the float 0.01 is
+    a hair above 10. The float product is only the first guess.
     """
-    return math.ceil(Fraction(time) * Fraction(rate))
+    k = max(0, math.ceil(time * rate))
+    while k > 0 and (k - 1) / rate >= time:
+        k -= 1
+    while k / rate < time:
+        k += 1
+    return k
 
 
 class ScenarioRunner:
