@@ -294,6 +294,7 @@ def active_faults(config: SpindleConfig, t: float,
 
     """
     f, g, b = config.fault, config.gear, config.bearing
+    motor_speed = float(motor_speed)
     out = []
     sev = gear_severity(config, t)
     if sev > 0.0:
@@ -311,6 +312,7 @@ def active_faults(config: SpindleConfig, t: float,
         fs = shaft_frequency(config, f.bearing_location, motor_speed)
         freqs = bearing_frequencies(fs, b.n_balls, b.ball_diameter,
                                     b.pitch_diameter, b.contact_angle)
+        freqs = {k: float(v) for k, v in freqs.items()}
         key = {'outer': 'bpfo', 'inner': 'bpfi', 'ball': 'bsf'}[
             f.bearing_kind]
         freqs['shaft'] = fs
