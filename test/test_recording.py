@@ -1,0 +1,276 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``batch --out`` bags and the ``plot`` tool.
+
+One bag of the shipped example scenario (run-up, cut, load step, stop),
+written by the ``batch`` tool in a subprocess as a user runs it, is read
+back with two independent readers: the rosbags AnyReader and the ``mcap``
++ ``mcap-ros2-support`` reader. The same run's ``--npz`` is the reference
+for the samples. ``plot`` then makes every figure from the bag and from
+the npz.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from spindle_sim_ros.model import SIGNALS
+from spindle_sim_ros.recording import read_truth, TOPIC_TYPES
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+EXAMPLE = os.path.join(REPO, 'config', 'scenarios',
+                       'runup_cut_coastdown.yaml')
+RATE = 25600.0
+#: past the cut (0.5 s) and the load step (0.8 s), before the stop (1.2 s)
+DURATION = 0.9
+SAMPLES = int(DURATION * RATE)
+
+
+def _env():
+    env = dict(os.environ)
+    env['PYTHONPATH'] = REPO + os.pathsep + env.get('PYTHONPATH', '')
+    return env
+
+
+def run_tool(module, *args, timeout=300):
+    return subprocess.run([sys.executable, '-m',
+                           f'spindle_sim_ros.cli.{module}', *args],
+                          capture_output=True, text=True, env=_env(),
+                          timeout=timeout)
+
+
+@pytest.fixture(scope='module')
+def recorded(tmp_path_factory):
+    """``batch --scenario EXAMPLE --out BAG --npz NPZ --json``."""
+    base = tmp_path_factory.mktemp('rec')
+    bag, npz = str(base / 'run1'), str(base / 'run1.npz')
+    res = run_tool('batch', '--scenario', EXAMPLE, '--duration',
+                   str(DURATION), '--out', bag, '--npz', npz, '--json')
+    assert res.returncode == 0, res.stderr
+    return bag, npz, json.loads(res.stdout)
+
+
+def _stamp_ns(msg):
+    return msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
+
+
+def test_summary(recorded):
+    _, _, summary = recorded
+    assert summary['samples'] == SAMPLES
+    assert summary['sim_seconds'] == pytest.approx(DURATION)
+    assert summary['bag_bytes'] > 1e6 and summary['real_time_factor'] > 0
+    assert summary['wall_seconds'] > 0 and not summary['interrupted']
+
+
+def test_bag_with_rosbags_anyreader(recorded):
+    """Every topic with its type; vibration holds every sample, contiguous."""
+    from pathlib import Path
+
+    from rosbags.highlevel import AnyReader
+    bag, npz, _ = recorded
+    ref = np.load(npz)
+    with AnyReader([Path(bag)]) as reader:
+        topics = {c.topic: c.msgtype for c in reader.connections}
+        assert topics == {'/' + t: ty for t, ty in TOPIC_TYPES.items()}
+        vib = [c for c in reader.connections if c.topic == '/vibration']
+        expected_ns = 0
+        total = 0
+        columns = {name: [] for name in ('rb1_x', 'rb1_y', 'rb2_x', 'rb2_y')}
+        for conn, log_time, raw in reader.messages(connections=vib):
+            msg = reader.deserialize(raw, conn.msgtype)
+            # stamp = time of the block's first sample, contiguous blocks
+            assert _stamp_ns(msg) == round(total / RATE * 1e9)
+            assert log_time == _stamp_ns(msg)
+            assert _stamp_ns(msg) >= expected_ns
+            names = [f.name for f in msg.fields]
+            assert names == ['t', 'rb1_x', 'rb1_y', 'rb2_x', 'rb2_y']
+            points = np.frombuffer(msg.data.tobytes(), dtype=np.dtype(
+                {'names': names, 'formats': ['<f8'] + ['<f4'] * 4,
+                 'offsets': [f.offset for f in msg.fields],
+                 'itemsize': msg.point_step}))
+            assert len(points) == msg.width
+            np.testing.assert_array_equal(points['t'],
+                                          np.arange(msg.width) / RATE)
+            for name in columns:
+                columns[name].append(points[name])
+            total += msg.width
+            expected_ns = _stamp_ns(msg) + 1
+        assert total == SAMPLES
+    # the accelerometer samples are the model's, as float32
+    for name in columns:
+        sensor, axis = name.split('_')
+        np.testing.assert_array_equal(
+            np.concatenate(columns[name]),
+            ref[f'{sensor}_a{axis}'].astype(np.float32))
+
+
+# mcap_ros2.reader imports mcap's deprecated reader module; the function
+# itself is the documented independent reader
+@pytest.mark.filterwarnings('ignore::DeprecationWarning')
+def test_bag_with_mcap_ros2_reader(recorded):
+    """The independent mcap reader decodes every topic by its schema."""
+    from mcap_ros2.reader import read_ros2_messages
+    bag, _, summary = recorded
+    files = [f for f in os.listdir(bag) if f.endswith('.mcap')]
+    assert len(files) == 1
+    counts, schemas, widths = {}, {}, 0
+    last_imu = {}
+    for m in read_ros2_messages(os.path.join(bag, files[0])):
+        topic = m.channel.topic
+        counts[topic] = counts.get(topic, 0) + 1
+        schemas[topic] = m.schema.name
+        if topic == '/vibration':
+            widths += m.ros_msg.width
+        if topic.startswith('/accel/'):
+            ns = _stamp_ns(m.ros_msg)
+            assert ns == m.log_time_ns
+            assert ns > last_imu.get(topic, -1)  # increasing
+            last_imu[topic] = ns
+            assert m.ros_msg.orientation_covariance[0] == -1.0
+    assert schemas == {'/' + t: ty for t, ty in TOPIC_TYPES.items()}
+    assert widths == SAMPLES
+    assert {t.lstrip('/'): n for t, n in counts.items()} == \
+        summary['messages']
+    # Imu at 1600 Hz: one per 16 DAQ samples (minus the filter's start)
+    assert counts['/accel/rb1'] == pytest.approx(DURATION * 1600, abs=20)
+
+
+def test_truth_topic_matches_npz(recorded):
+    bag, npz, _ = recorded
+    ref = np.load(npz)
+    got = read_truth(bag)
+    assert set(got) == set(SIGNALS)
+    for name in SIGNALS:
+        assert got[name].shape == (SAMPLES,)
+        tol = 1e-9 if name == 't' else 0.0
+        want = ref[name] if name in ('t', 'motor_angle', 'spindle_angle') \
+            else ref[name].astype(np.float32).astype(np.float64)
+        np.testing.assert_allclose(got[name], want, rtol=0, atol=tol,
+                                   err_msg=name)
+
+
+def test_bag_metadata(recorded):
+    """rosbag2 metadata: MCAP storage, version 9, QoS, stored config."""
+    import yaml
+    bag, _, _ = recorded
+    with open(os.path.join(bag, 'metadata.yaml')) as f:
+        meta = yaml.safe_load(f)['rosbag2_bagfile_information']
+    assert meta['storage_identifier'] == 'mcap' and meta['version'] == 9
+    assert meta['duration']['nanoseconds'] == pytest.approx(DURATION * 1e9,
+                                                            rel=0.01)
+    qos = {t['topic_metadata']['name']:
+           t['topic_metadata']['offered_qos_profiles']
+           for t in meta['topics_with_message_count']}
+    assert qos['/fault_labels'][0]['durability'] == 'transient_local'
+    assert qos['/vibration'][0]['reliability'] == 'reliable'
+    config = json.loads(meta['custom_data']['spindle_sim_ros.config'])
+    assert config['gear.z1'] == 20
+    assert 'events' in meta['custom_data']['spindle_sim_ros.scenario']
+
+
+def test_sigint_leaves_a_readable_bag(tmp_path):
+    """Ctrl-C during a long batch: exit 130 and a bag that opens."""
+    from pathlib import Path
+
+    from rosbags.highlevel import AnyReader
+    bag = tmp_path / 'long'
+    proc = subprocess.Popen([sys.executable, '-m', 'spindle_sim_ros.cli.batch',
+                             '--duration', '600', '--out', str(bag),
+                             '--json'], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=_env())
+    deadline = time.monotonic() + 60
+    mcap = bag / 'long.mcap'
+    # interrupt once samples are being written (the first chunk is 1 MB)
+    while time.monotonic() < deadline and not (
+            mcap.exists() and mcap.stat().st_size > 2e6):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    summary = json.loads(out)
+    assert summary['interrupted'] and summary['samples'] > 0
+    with AnyReader([Path(bag)]) as reader:
+        vib = [c for c in reader.connections if c.topic == '/vibration']
+        total = sum(reader.deserialize(raw, c.msgtype).width
+                    for c, _, raw in reader.messages(connections=vib))
+    assert total == summary['samples']
+
+
+def test_batch_refuses_existing_out(recorded):
+    bag, _, _ = recorded
+    res = run_tool('batch', '--duration', '0.1', '--out', bag)
+    assert res.returncode == 2 and 'exists' in res.stderr
+
+
+def test_batch_bad_scenario(tmp_path):
+    path = tmp_path / 's.yaml'
+    path.write_text('events:\n  - {t: 0.1, set: {gear.z1: 30}}\n')
+    res = run_tool('batch', '--scenario', str(path), '--duration', '0.1')
+    assert res.returncode == 2
+    assert res.stderr.strip().count('\n') == 0
+    assert 'event 1' in res.stderr and 'gear.z1' in res.stderr
+
+
+# -- plot ------------------------------------------------------------------
+
+def _check_figures(summary, outdir):
+    from matplotlib.image import imread
+
+    from spindle_sim_ros.cli.plot import FIGURES
+    assert set(summary['figures']) == set(FIGURES)
+    for name in FIGURES:
+        path = os.path.join(outdir, f'{name}.png')
+        assert os.path.getsize(path) > 10000, name
+        img = imread(path)
+        # not blank: a plot has lines and text on a white background
+        assert img.shape[0] > 300 and img.shape[1] > 500
+        assert float(np.var(img[..., :3])) > 1e-3, name
+        assert float(np.mean(img[..., :3] < 0.9)) > 0.01, name
+    # the marked spectrum peak is the mesh frequency: z1 x 1440 rpm / 60
+    mesh = summary['mesh_frequency_hz']
+    assert mesh == pytest.approx(480.0, rel=0.01)
+    # within the spectral resolution of the (>= 0.25 s) steady window
+    lo, hi = summary['steady_window_s']
+    assert hi - lo >= 0.25
+    assert abs(summary['spectrum_peak_hz'] - mesh) <= 1.0 / (hi - lo)
+    assert summary['t_l_s'] == pytest.approx(0.185, rel=0.1)
+
+
+def test_plot_from_bag(recorded, tmp_path, capsys):
+    from spindle_sim_ros.cli import plot
+    bag, _, _ = recorded
+    outdir = str(tmp_path / 'figs')
+    assert plot.main([bag, '--outdir', outdir, '--json']) == 0
+    _check_figures(json.loads(capsys.readouterr().out), outdir)
+
+
+def test_plot_from_npz_default_outdir(recorded, capsys):
+    from spindle_sim_ros.cli import plot
+    _, npz, _ = recorded
+    assert plot.main([npz, '--json']) == 0
+    outdir = npz[:-len('.npz')] + '_figures'
+    _check_figures(json.loads(capsys.readouterr().out), outdir)
+
+
+def test_plot_bad_input(tmp_path):
+    res = run_tool('plot', str(tmp_path / 'nothing'))
+    assert res.returncode == 2 and 'no such' in res.stderr
