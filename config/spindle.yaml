@@ -10,6 +10,7 @@
     status_period: 1.0
     frame_prefix: ''
     hardware_id: 'virtual_spindle'
+    scenario: ''
     motor:
       poles: 4  # [2, 24]
       supply_frequency: 50.0  # [Hz] [1, 400] Hz

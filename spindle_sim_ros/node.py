@@ -59,6 +59,7 @@ from .model import Commands, NumericalError, ParameterError, \
 from .model.config_io import read_parameter_file
 from .model.kernel import C_OMEGA_SYNC
 from .model.params import all_fields, coerce, FieldInfo
+from .model.scenario import load_scenario, ScenarioError, ScenarioRunner
 from .node_params import node_fields, node_params_from
 
 NODE_NAME = 'spindle_sim'
@@ -152,8 +153,16 @@ class SpindleSimNode(Node):
             raise StartupError(str(err)) from None
         self.encoder = messages.BlockEncoder(self.config,
                                              self.params.frame_prefix)
-        self.commands = Commands(motor_on=self.params.autostart)
-        self.state = self.model.initial_state(self.commands)
+        self.scenario = self._load_scenario()
+        if self.scenario is not None:
+            # the scenario's events drive the run from t = 0, as in batch
+            # --scenario (the motor starts on a start event, not autostart)
+            self.commands = self.scenario.initial
+            self.state = self.model.initial_state(
+                self.scenario.initial_commands())
+        else:
+            self.commands = Commands(motor_on=self.params.autostart)
+            self.state = self.model.initial_state(self.commands)
 
         # counters for diagnostics
         self.overruns = 0
@@ -421,15 +430,35 @@ class SpindleSimNode(Node):
             if self._now() - start > TICK_BUDGET:
                 return  # let services and subscriptions in; resume next tick
 
+    def _load_scenario(self) -> Optional[ScenarioRunner]:
+        """Return the runner of the ``scenario`` file, or None."""
+        if not self.params.scenario:
+            return None
+        try:
+            scenario = load_scenario(self.params.scenario, self.config)
+        except ScenarioError as err:
+            raise StartupError(str(err)) from None
+        return ScenarioRunner(scenario, self.config.sensor.daq_rate_hz)
+
+    def _advance(self, n: int):
+        if self.scenario is None:
+            return self.model.advance(self.state, n, self.commands)
+        # events at their own samples, by the same calls as batch makes;
+        # their parameter changes replace the model (not the ROS values)
+        self.model, self.commands, block = self.scenario.advance(
+            self.model, self.state, n, self.commands)
+        self.config = self.model.config
+        return block
+
     def _step(self, n: int) -> None:
         try:
-            block = self.model.advance(self.state, n, self.commands)
+            block = self._advance(n)
         except NumericalError as err:
             self.numerical_errors += 1
             self._last_error = str(err)
             self.get_logger().error(f'{err}; back to rest, motor off')
             self._reset_to_rest()
-            block = self.model.advance(self.state, n, self.commands)
+            block = self._advance(n)
         self.blocks += 1
         self._last_block = block
         self._classify(block)

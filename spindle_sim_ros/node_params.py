@@ -61,6 +61,11 @@ class NodeParams:
         'spindles can share one TF tree')
     hardware_id: str = spec(
         'virtual_spindle', '', 'hardware_id of the diagnostics status')
+    scenario: str = spec(
+        '', '', 'scenario file (YAML timed events, see config/scenarios/) '
+        'played from t = 0 as batch --scenario plays it, sample for '
+        'sample; the motor then starts on its start event (autostart is '
+        'ignored); empty: none')
 
 
 def node_fields() -> Dict[str, FieldInfo]:
