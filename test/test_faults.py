@@ -21,6 +21,7 @@ on 1 Hz bins.
 """
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -32,6 +33,7 @@ from spindle_sim_ros.model.drive import mesh_stiffness
 from spindle_sim_ros.model.faults import active_faults, \
     bearing_frequencies, FaultSchedule, GROWTH_GRID
 from spindle_sim_ros.model.params import ParameterError
+from spindle_sim_ros.model.scenario import load_scenario, ScenarioRunner
 
 RATE = 25600.0
 _RUNS = {}
@@ -384,3 +386,35 @@ def test_labels_follow_a_run_time_change():
 def test_report_numbers():
     """Print the measured numbers (run with -s)."""
     print('BPFO/BPFI peak errors:', ERRORS, 'sideband growth:', GROWTH)
+
+
+def test_scenario_switches_faults_on_and_labels_follow():
+    """The example scenario: labels match the parameters in force."""
+    path = os.path.join(os.path.dirname(__file__), '..', 'config',
+                        'scenarios', 'faults.yaml')
+    scenario = load_scenario(path, SpindleConfig())
+    runner = ScenarioRunner(scenario, RATE)
+    model = SpindleModel()
+    commands = runner.initial_commands()
+    state = model.initial_state(commands)
+    seen = []
+    blocks = []
+    for _ in range(int(2.5 * RATE) // 3200):
+        model, commands, block = runner.advance(model, state, 3200,
+                                                commands)
+        t = (state.sample_index - 1) / RATE  # the block's last sample
+        seen.append((t, [(f['name'], f['kind'], f['location']) for f in
+                         active_faults(model.config, t, state.motor_speed)]))
+        blocks.append(block)
+    for t, labels in seen:
+        expected = []
+        if t >= 1.0:
+            expected.append(('gear', 'crack', 'pinion tooth 3'))
+        if t >= 2.0:
+            expected.append(('bearing', 'outer', 'rb1'))
+        assert labels == expected, t
+    loss = np.concatenate([b['gear_fault_stiffness_loss'] for b in blocks])
+    spall = np.concatenate([b['spall_force'] for b in blocks])
+    assert loss[:int(RATE)].max() == 0.0 and loss[int(RATE):].max() > 0.0
+    assert spall[:2 * int(RATE)].max() == 0.0
+    assert spall[2 * int(RATE):].max() > 0.0
