@@ -418,3 +418,16 @@ def test_scenario_switches_faults_on_and_labels_follow():
     assert loss[:int(RATE)].max() == 0.0 and loss[int(RATE):].max() > 0.0
     assert spall[:2 * int(RATE)].max() == 0.0
     assert spall[2 * int(RATE):].max() > 0.0
+
+
+def test_bpfo_follows_the_speed():
+    """At a 40 Hz supply the spindle runs slower and BPFO moves with it."""
+    model, sig = steady({'bearing_kind': 'outer'},
+                        **{'motor.supply_frequency': 40.0})
+    speed = np.mean(sig['motor_speed'])
+    assert speed < 0.85 * 150.8  # really another speed
+    bpfo = active_faults(model.config, 1.3, speed)[0][
+        'characteristic_frequency_hz']
+    freq, env = envelope_spectrum(sig['rb1_ay'])
+    f_peak, _ = _peak(freq, env, 0.5 * bpfo, 1.5 * bpfo)
+    assert f_peak == pytest.approx(bpfo, rel=0.02)
