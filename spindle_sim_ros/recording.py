@@ -33,6 +33,8 @@ run's), ``fault_labels`` once at t = 0 (transient-local, as the node's),
 arrays with rosbags alone (no rclpy).
 """
 
+from collections import defaultdict
+from io import BytesIO
 import json
 import math
 import os
@@ -310,11 +312,14 @@ class _BulkMcap:
     per-message ``write`` (about 5 us each) would be a third of a batch
     run's time. This writes a block's messages of one topic as one numpy
     array of MCAP Message records into the writer's open chunk and updates
-    the same indexes and counters ``Writer.write`` does. It relies on
-    rosbags' MCAP writer internals (checked in :meth:`attach`; rosbags is
-    pinned in requirements.txt); when they differ, the recorder falls back
-    to ``Writer.write``. Tests read the bags back with rosbags and with the
-    independent ``mcap`` reader.
+    the same indexes and counters ``Writer.write`` does. It also replaces
+    the storage's ``close_chunk`` by one that writes the chunk's message
+    index with numpy. The file is byte for byte the one ``Writer.write``
+    would give (a test compares them). It relies on rosbags' MCAP writer
+    internals (checked in :meth:`attach`; rosbags is pinned in
+    requirements.txt); when they differ, the recorder falls back to
+    ``Writer.write``. Tests also read the bags back with rosbags and with
+    the independent ``mcap`` reader.
     """
 
     #: MCAP Message record: opcode, length, channel id, sequence,
@@ -324,13 +329,65 @@ class _BulkMcap:
     def __init__(self, writer):
         self.writer = writer
         self.storage = writer.storage
+        # rosbags writes a chunk's message index one uint64 at a time
+        # (70000 Python calls per simulated 10 s); the same bytes from numpy
+        self.storage.close_chunk = self._close_chunk
+
+    def _close_chunk(self) -> None:
+        """Close the pending chunk: rosbags' close_chunk, index by numpy."""
+        from rosbags.rosbag2 import storage_mcap as sm
+        st = self.storage
+        chunk = st.chunk
+        rec = BytesIO()
+        sm.write_uint64(rec, chunk.message_start_time)
+        sm.write_uint64(rec, chunk.message_end_time)
+        sm.write_uint64(rec, chunk.bio.tell())
+        sm.write_uint32(rec, 0)
+        compressed = st.compressor(chunk.bio.getvalue())
+        sm.write_string(rec, st.compression)
+        sm.write_uint64(rec, len(compressed))
+        rec.write(compressed)
+        chunk_start = st.bio.tell()
+        sm.write_record(st.bio, 0x06, rec)
+        chunk_end = st.bio.tell()
+        offsets = []
+        for cid, msgs in chunk.msgs.items():
+            offsets.append((cid, st.bio.tell()))
+            rec = BytesIO()
+            sm.write_uint16(rec, cid)
+            sm.write_uint32(rec, len(msgs) * 16)
+            rec.write(np.asarray(msgs, dtype='<u8').tobytes())
+            sm.write_record(st.bio, 0x07, rec)
+        rec = BytesIO()
+        sm.write_uint64(rec, chunk.message_start_time)
+        sm.write_uint64(rec, chunk.message_end_time)
+        sm.write_uint64(rec, chunk_start)
+        sm.write_uint64(rec, chunk_end - chunk_start)
+        sm.write_uint32(rec, len(offsets) * 10)
+        for cid, offset in offsets:
+            sm.write_uint16(rec, cid)
+            sm.write_uint64(rec, offset)
+        sm.write_uint64(rec, st.bio.tell() - chunk_end)
+        sm.write_string(rec, st.compression)
+        sm.write_uint64(rec, len(compressed))
+        sm.write_uint64(rec, chunk.bio.tell())
+        st.chunks.append(rec)
+        st.chunk = type(chunk)(2 ** 63 - 1, 0, BytesIO(), defaultdict(list))
 
     @classmethod
     def attach(cls, writer) -> Optional['_BulkMcap']:
         """Return a bulk writer for ``writer``, or None if unsupported."""
         storage = getattr(writer, 'storage', None)
         chunk = getattr(storage, 'chunk', None)
-        needed = (hasattr(storage, 'close_chunk')
+        from rosbags.rosbag2 import storage_mcap as sm
+        helpers = all(hasattr(sm, f) for f in (
+            'write_uint16', 'write_uint32', 'write_uint64', 'write_string',
+            'write_record'))
+        needed = (helpers and hasattr(storage, 'close_chunk')
+                  and hasattr(storage, 'compressor')
+                  and hasattr(storage, 'compression')
+                  and hasattr(storage, 'chunks')
+                  and hasattr(storage, 'bio')
                   and hasattr(storage, 'channel_stats')
                   and hasattr(storage, 'message_start_time')
                   and hasattr(chunk, 'bio') and hasattr(chunk, 'msgs')

@@ -187,6 +187,49 @@ def test_bag_metadata(recorded):
     assert 'events' in meta['custom_data']['spindle_sim_ros.scenario']
 
 
+def test_bulk_writer_equals_rosbags_write(tmp_path, monkeypatch):
+    """
+    The recorder's numpy fast path writes what rosbags' write would.
+
+    Compared record by record through the mcap reader's index (chunk
+    boundaries may differ: the fast path closes a chunk after a whole
+    block of Imu messages). The Imu payloads are compared byte for byte;
+    the other messages by stamp only, since rclpy's serializer leaves its
+    CDR alignment padding uninitialised (the values are equal, a few
+    padding bytes are not).
+    """
+    from mcap.reader import make_reader
+
+    from spindle_sim_ros import recording
+    from spindle_sim_ros.cli.batch import run_batch
+    from spindle_sim_ros.model import SpindleModel
+
+    def record(name):
+        model = SpindleModel()
+        rec = recording.BagRecorder(str(tmp_path / name), model.config)
+        with rec:
+            run_batch(model, 0.3, block_size=1024, progress=False,
+                      sink=rec.write_block, keep=False)
+        out = []
+        with open(tmp_path / name / f'{name}.mcap', 'rb') as f:
+            reader = make_reader(f)
+            for _, channel, message in reader.iter_messages():
+                imu = channel.topic.startswith('/accel/')
+                out.append((channel.topic, message.log_time,
+                            message.publish_time, message.sequence,
+                            message.data if imu else len(message.data)))
+        return rec, out
+
+    fast, fast_msgs = record('fast')
+    assert fast._bulk is not None  # the fast path was taken
+    monkeypatch.setattr(recording._BulkMcap, 'attach',
+                        classmethod(lambda cls, writer: None))
+    plain, plain_msgs = record('plain')
+    assert plain._bulk is None
+    assert fast.counts == plain.counts
+    assert fast_msgs == plain_msgs
+
+
 def test_sigint_leaves_a_readable_bag(tmp_path):
     """Ctrl-C during a long batch: exit 130 and a bag that opens."""
     from pathlib import Path
