@@ -501,8 +501,9 @@ def read_truth(path: str, topic: Optional[str] = None
     Returns
     -------
     dict
-        Every signal of :data:`~spindle_sim_ros.model.SIGNALS` (SI units),
-        ``t`` in seconds since t = 0 (stamp + per-point offset).
+        Every field of the clouds by name (SI units; the signals of
+        :data:`~spindle_sim_ros.model.SIGNALS` for this version's bags) as
+        float64, ``t`` in seconds since t = 0 (stamp + per-point offset).
 
     Raises
     ------
@@ -529,8 +530,10 @@ def read_truth(path: str, topic: Optional[str] = None
             stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
             chunks.append((stamp, rec))
     chunks.sort(key=lambda c: c[0])
+    if not chunks:
+        return {name: np.zeros(0) for name in SIGNALS}
     out = {}
-    for name in SIGNALS:
+    for name in chunks[0][1].dtype.names:
         if name == 't':
             out['t'] = np.concatenate([s + rec['t'] for s, rec in chunks])
         else:

@@ -52,7 +52,7 @@ from typing import Dict, Optional
 import numpy as np
 
 from .common import add_config_arguments, config_from_args, fail, parse
-from ..model import SIGNALS, SpindleConfig, SpindleModel
+from ..model import SpindleConfig, SpindleModel
 from ..model.calibration import run_up_time
 from ..model.structure import build_structure, eigenfrequencies
 
@@ -68,6 +68,10 @@ SETTLED_SLOPE = 0.05
 #: lowest frequency searched for the spectrum's marked peak, Hz (skips
 #: the shaft rotation and the slow speed drift)
 PEAK_MIN_HZ = 100.0
+#: the signals the figures use (a result may hold more)
+REQUIRED = ('t', 'motor_speed', 'spindle_speed', 'motor_angle',
+            'motor_torque', 'load_torque', 'mesh_stiffness', 'mesh_force',
+            'transmission_error', 'rb1_y', 'rb1_ay')
 FIGURES = ('fig06_speed', 'fig07_torques', 'fig08_mesh_stiffness',
            'fig09_rb1_displacement', 'fig10_spectrum',
            'fig11_transmission_error', 'fig12_mesh_force',
@@ -80,13 +84,17 @@ def load_result(path: str) -> Dict[str, np.ndarray]:
     """Return ``{signal: array}`` of a bag directory or an npz file."""
     if os.path.isdir(path):
         from ..recording import read_truth
-        return read_truth(path)
+        return _checked(read_truth(path))
     with np.load(path) as data:
-        missing = [s for s in SIGNALS if s not in data.files]
-        if missing:
-            raise ValueError(f'{path}: not a batch --npz file (no '
-                             f'{missing[0]})')
-        return {name: np.asarray(data[name], dtype=float) for name in SIGNALS}
+        return _checked({name: np.asarray(data[name], dtype=float)
+                         for name in data.files})
+
+
+def _checked(data: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
+    missing = [s for s in REQUIRED if s not in data]
+    if missing:
+        raise ValueError(f'not a batch result: no signal {missing[0]!r}')
+    return data
 
 
 def moving_average(x: np.ndarray, n: int) -> np.ndarray:
@@ -274,7 +282,7 @@ def draw_spectrum(ax, an: Analysis) -> None:
     m = (f > 0) & (f <= fmax)
     ax.semilogy(f[m], a[m] * 1e9, color='C0', lw=0.7)
     for k in range(1, int(fmax // max(an.mesh_hz, 1.0)) + 1):
-        ax.axvline(k * an.mesh_hz, color='C1', ls=':', lw=0.8,
+        ax.axvline(k * an.mesh_hz, color='C1', ls=':', lw=1.2,
                    label='mesh harmonics k fe' if k == 1 else None)
     for i, fe in enumerate(an.eigen_hz[1:], start=2):
         if fe <= fmax:
@@ -286,6 +294,9 @@ def draw_spectrum(ax, an: Analysis) -> None:
     peak = np.interp(an.peak_hz, f, a) * 1e9
     ax.plot([an.peak_hz], [peak], 'v', color='C3', ms=7,
             label=f'peak {an.peak_hz:.1f} Hz (fe = {an.mesh_hz:.1f} Hz)')
+    if peak > 0:
+        # eight decades below the peak: the round-off floor says nothing
+        ax.set_ylim(peak * 1e-8, peak * 5)
     ax.set_xlabel('frequency [Hz]')
     ax.set_ylabel('RB1 displacement amplitude [nm]')
     ax.set_title(f'RB1 spectrum, steady {an.steady[0]:.2f}-'
@@ -338,7 +349,8 @@ def draw_spectrogram(ax, an: Analysis, fig=None) -> None:
     ax.set_xlabel('time [s]')
     ax.set_ylabel('frequency [Hz]')
     ax.set_title('RB1 acceleration spectrogram, run-up')
-    ax.legend(loc='upper left', fontsize='x-small')
+    ax.legend(loc='upper left', fontsize='x-small', facecolor='0.3',
+              labelcolor='w', framealpha=0.8)
     if fig is not None:
         fig.colorbar(mesh, ax=ax, label='power [dB re 1 (m/s^2)^2]')
 
