@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from typing import Dict, Optional
 
 import numpy as np
+import scipy.linalg
 
 from . import kernel
 from .drive import cutting_forces, motor_torque, synchronous_speed
@@ -37,6 +38,27 @@ from .params import ParameterError, SpindleConfig
 from .structure import build_structure, Structure
 
 SIGNALS = ('t',) + kernel.CHANNELS
+
+#: largest omega dt of the highest mode (at the double-contact mesh
+#: stiffness) accepted at configuration: average acceleration is stable for
+#: any step on a constant system, but the mesh stiffness varies in time and
+#: modes the step does not resolve are pumped by it until the state
+#: overflows (stiff shafts or bearings, light parts); omega dt = 1 is a
+#: period error (omega dt)^2 / 12 of 8 % (0.236 at the defaults)
+MAX_OMEGA_DT = 1.0
+#: largest dt_daq L / J of the rigid rotation (eq. 22), L the largest
+#: torque slope |dC/dW| (motor law, pump, and the tanh fade of the load and
+#: cutting torque at reversal_speed): the rotation is integrated once per
+#: DAQ sample with fixed-point iterations, which oscillate and diverge when
+#: the torque changes more within a sample than the inertia absorbs
+#: (0.016 at the defaults)
+MAX_RIGID_STEP = 0.5
+#: smallest damping ratio accepted: without damping the time-varying mesh
+#: stiffness pumps the modes it excites parametrically with no threshold
+#: (growth x3 per 0.5 s at 400 Hz supply, x3700 with the sharpest mesh
+#: ramp); 0.005 keeps every range edge bounded. Constant mesh stiffness
+#: may run undamped (test_integrator's energy check)
+MIN_DAMPING_RATIO = 0.005
 
 
 class NumericalError(RuntimeError):
@@ -183,6 +205,7 @@ class SpindleModel:
         self.config = config or SpindleConfig()
         self.structure: Structure = build_structure(self.config)
         self._check_motor_law()
+        self._check_step()
         self.params = self._parameter_vector()
         self.faults = FaultSchedule(self.config)
         self._prepare_solver()
@@ -197,6 +220,62 @@ class SpindleModel:
             raise ParameterError('motor.b', mp.b, 'eq. 19 has a pole for a '
                                  'slip in [-1, 1] with these motor.a, '
                                  'motor.b and motor.breakdown_slip')
+
+    def _check_step(self):
+        # refuse at configuration what the default step cannot integrate
+        # (see MAX_OMEGA_DT, MAX_RIGID_STEP); test_reliability.py runs the
+        # parameter range edges through this
+        c, st = self.config, self.structure
+        varying = c.mesh.stiffness_double != c.mesh.stiffness_single or \
+            c.fault.gear_kind != 'none'
+        if varying and c.damping.ratio < MIN_DAMPING_RATIO:
+            raise ParameterError(
+                'damping.ratio', c.damping.ratio, 'below '
+                f'{MIN_DAMPING_RATIO:g}: undamped modes are pumped without '
+                'bound by the time-varying mesh stiffness (parametric '
+                'resonance has no threshold without damping); a constant '
+                'mesh stiffness (stiffness_double = stiffness_single) may '
+                'run undamped')
+        lam = scipy.linalg.eigh(st.stiffness(c.mesh.stiffness_double),
+                                np.diag(st.mass), eigvals_only=True)
+        f_max = float(np.sqrt(max(lam.max(), 0.0))) / (2.0 * np.pi)
+        wdt = 2.0 * np.pi * f_max * c.dt
+        if wdt > MAX_OMEGA_DT:
+            need = int(np.ceil(c.integrator.oversampling * wdt /
+                               MAX_OMEGA_DT))
+            raise ParameterError(
+                'integrator.oversampling', c.integrator.oversampling,
+                f'the highest eigenfrequency ({f_max:.4g} Hz) is not '
+                f'resolved by the step: omega dt = {wdt:.3g} > '
+                f'{MAX_OMEGA_DT:g}; needs integrator.oversampling >= '
+                f'{need} (at most 64) or softer shafts, bearings or mesh')
+        mp, ld = c.motor, c.load
+        sync = synchronous_speed(mp.supply_frequency, mp.poles)
+        s = np.linspace(-1.0, 1.0, 4001)
+        cm = mp.breakdown_ratio * mp.rated_torque * s / (
+            s + (mp.breakdown_slip - s) ** 2 * (mp.a - mp.b * s ** 3))
+        motor = float(np.max(np.abs(np.diff(cm) / np.diff(s)))) / sync
+        rho = st.ratio
+        extra = {'load.torque': ld.torque}
+        if c.cutting.enabled:
+            ft, _ = cutting_forces(c.cutting.chip_thickness, c.cutting.width,
+                                   c.cutting.kt, c.cutting.kn)
+            extra['cutting.kt'] = ft * c.cutting.tool_radius
+        slope = motor + rho ** 2 * (2.0 * ld.pump_coefficient * rho * sync +
+                                    sum(extra.values()) / ld.reversal_speed)
+        ratio = slope / (mp.equivalent_inertia * c.sensor.daq_rate_hz)
+        if ratio > MAX_RIGID_STEP:
+            name = max(extra, key=extra.get)
+            if extra[name] / ld.reversal_speed * rho ** 2 < 0.5 * slope:
+                name = 'motor.equivalent_inertia'
+            value = {'load.torque': ld.torque, 'cutting.kt': c.cutting.kt,
+                     'motor.equivalent_inertia': mp.equivalent_inertia}[name]
+            raise ParameterError(
+                name, value, 'the rigid rotation (eq. 22) cannot be '
+                'integrated once per DAQ sample: its torques change by '
+                f'{slope:.3g} N m s/rad, dt L / J = {ratio:.3g} > '
+                f'{MAX_RIGID_STEP:g}; lower the load or cutting torque, or '
+                'raise motor.equivalent_inertia or load.reversal_speed')
 
     def _parameter_vector(self) -> np.ndarray:
         c, st = self.config, self.structure
@@ -345,14 +424,21 @@ class SpindleModel:
         # a fault's onset or growth step splits the block (FaultSchedule)
         edges = [start] + self.faults.breakpoints(start, stop, self.rate) \
             + [stop]
-        for lo, hi in zip(edges[:-1], edges[1:]):
-            fp = self.faults.vector(lo / self.rate)
-            self._sync(state, cmd, fp)
-            kernel.advance(hi - lo, self.params, cmd, st.mass, st.k0,
-                           st.mesh_vector, st.rigid_mode, self._mr_over_jr,
-                           self._ainv, self._w, self._gw, state.x,
-                           out[lo - start:hi - start], fp)
-        if not (np.isfinite(state.x).all() and np.isfinite(out).all()):
+        try:
+            for lo, hi in zip(edges[:-1], edges[1:]):
+                fp = self.faults.vector(lo / self.rate)
+                self._sync(state, cmd, fp)
+                kernel.advance(hi - lo, self.params, cmd, st.mass, st.k0,
+                               st.mesh_vector, st.rigid_mode,
+                               self._mr_over_jr, self._ainv, self._w,
+                               self._gw, state.x, out[lo - start:hi - start],
+                               fp)
+            finite = np.isfinite(state.x).all() and np.isfinite(out).all()
+        except ArithmeticError:
+            # an overflowing state reaches math.floor(inf) (mesh phase) or a
+            # division by zero inside the kernel before the check below
+            finite = False
+        if not finite:
             state.sample_index, state.x, state.commands, state.faults = \
                 before.sample_index, before.x, before.commands, before.faults
             raise NumericalError('the model state became non-finite at '
