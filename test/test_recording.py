@@ -273,6 +273,17 @@ def test_batch_bad_scenario(tmp_path):
     assert 'event 1' in res.stderr and 'gear.z1' in res.stderr
 
 
+def test_batch_takes_the_node_scenario_parameter(tmp_path):
+    """``--set scenario=FILE`` (as in a parameter file) plays it too."""
+    res = run_tool('batch', '--set', f'scenario={EXAMPLE}', '--json')
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    # the scenario's duration, and its stop at 1.2 s: coasting down
+    assert summary['scenario'] == EXAMPLE
+    assert summary['sim_seconds'] == pytest.approx(2.0)
+    assert summary['final_motor_rpm'] < 1000.0
+
+
 # -- plot ------------------------------------------------------------------
 
 def _check_figures(summary, outdir):

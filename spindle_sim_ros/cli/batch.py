@@ -22,7 +22,8 @@ Without a scenario it runs the paper's scenario: the motor energised at
 t = 0 from rest, pump load, no cutting (cutting only if ``cutting.enabled``
 is set). ``--scenario FILE`` scripts the run with timed events
 (:mod:`spindle_sim_ros.model.scenario`); its ``duration`` is the default
-of ``--duration``.
+of ``--duration``. The node's ``scenario`` parameter, in ``--params`` or
+``--set scenario=FILE``, does the same.
 
 ``--out DIR`` writes a rosbag2 in MCAP storage with the node's topics
 (:class:`spindle_sim_ros.recording.BagRecorder`), in blocks of the node's
@@ -171,6 +172,12 @@ def main(argv=None):
                         '(auto: when stderr is a terminal)')
     args = parse(parser, argv)
     config = config_from_args(args)
+    try:
+        node = node_params_from_args(args)
+    except ParameterError as err:
+        fail(str(err))
+    # the node's scenario parameter (in --params or --set) plays here too
+    args.scenario = args.scenario or node.scenario or None
     scenario = runner = None
     if args.scenario:
         try:
@@ -186,10 +193,6 @@ def main(argv=None):
     if not (duration > 0 and np.isfinite(duration)):
         fail(f'--duration={duration}: must be a positive number of '
              'seconds')
-    try:
-        node = node_params_from_args(args)
-    except ParameterError as err:
-        fail(str(err))
     if args.out and os.path.exists(args.out):
         fail(f'--out {args.out}: exists already (a bag is written into a '
              'new directory)')
