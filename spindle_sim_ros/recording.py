@@ -26,8 +26,12 @@ time), so a bag starts at t = 0 and its time axis is the simulation's.
 Topics the node publishes on a wall-clock timer are written on the
 simulated clock instead: ``diagnostics`` once per simulated second (same
 key-values as the node; the achieved real-time factor is the batch
-run's), ``fault_labels`` once at t = 0 (transient-local, as the node's),
-``/clock`` once per block when ``publish_clock`` is set.
+run's), ``/clock`` once per block when ``publish_clock`` is set.
+``fault_labels`` (transient-local, as the node's) holds the labels of
+:mod:`spindle_sim_ros.fault_topics` at t = 0 and then whenever they change
+(evaluated at each block's last sample with the block-mean motor speed
+and the model configuration in force, so a scenario's fault events show
+up).
 
 :func:`read_truth` reads the ``truth`` topic of a bag back into numpy
 arrays with rosbags alone (no rclpy).
@@ -187,11 +191,23 @@ class BagRecorder:
                 '/clock', CLOCK_TYPE, typestore=typestore,
                 offered_qos_profiles=[_qos(10)])
         self._bulk = _BulkMcap.attach(self.writer)
-        # the node latches one empty fault list at start (no fault model)
-        self._write('fault_labels', 0, messages.diagnostic_array(
-            messages.index_to_time(0, self.rate), []))
+        # fault labels: at t = 0, then whenever they change (fault_topics'
+        # tracker), evaluated at each block's last sample
+        from .fault_topics import current_labels, label_array, LabelTracker
+        self._current_labels, self._label_array = current_labels, label_array
+        self._labels = LabelTracker()
+        self._write_labels(0, config, 0.0)
 
     # -- writing -------------------------------------------------------------
+
+    def _write_labels(self, index: int, config: SpindleConfig,
+                      motor_speed: float) -> None:
+        labels = self._current_labels(config, index / self.rate, motor_speed)
+        if self._labels.changed(labels):
+            self._write('fault_labels', int(self._messages.sample_times_ns(
+                index, self.rate)[0]), self._label_array(
+                    labels, self._messages.index_to_time(index, self.rate),
+                    self.hardware_id))
 
     def _write(self, topic: str, stamp_ns: int, msg) -> None:
         data = msg if isinstance(msg, bytes) else self._serialize(msg)
@@ -240,6 +256,10 @@ class BagRecorder:
             from rosgraph_msgs.msg import Clock
             self._write('/clock', int(ns(last, self.rate)[0]), Clock(
                 clock=self._messages.index_to_time(last, self.rate)))
+        # the block-mean speed: the label frequencies follow the speed,
+        # not its mesh-frequency ripple (which would republish every block)
+        self._write_labels(end - 1, model.config,
+                           float(np.mean(block['motor_speed'])))
         while self._next_diag < end:
             self._write_diagnostics(end, block, commands, state,
                                     achieved_rtf)

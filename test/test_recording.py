@@ -230,6 +230,38 @@ def test_bulk_writer_equals_rosbags_write(tmp_path, monkeypatch):
     assert fast_msgs == plain_msgs
 
 
+def test_fault_labels_follow_a_fault_scenario(tmp_path):
+    """A scenario's fault event shows up on fault_labels (latched topic)."""
+    from pathlib import Path
+
+    from rosbags.highlevel import AnyReader
+
+    from spindle_sim_ros.cli.batch import run_batch
+    from spindle_sim_ros.model import SpindleModel
+    from spindle_sim_ros.model.scenario import load_scenario, ScenarioRunner
+    from spindle_sim_ros.recording import BagRecorder
+
+    path = os.path.join(REPO, 'config', 'scenarios', 'faults.yaml')
+    model = SpindleModel()
+    runner = ScenarioRunner(load_scenario(path, model.config), RATE)
+    bag = tmp_path / 'faults'
+    with BagRecorder(str(bag), model.config) as rec:
+        run_batch(model, 1.2, block_size=1024, progress=False,
+                  runner=runner, sink=rec.write_block, keep=False)
+    seen = []
+    with AnyReader([Path(bag)]) as reader:
+        conns = [c for c in reader.connections if c.topic == '/fault_labels']
+        for conn, log_time, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            seen.append((log_time * 1e-9, [s.name for s in msg.status]))
+    # healthy at t = 0; the crack (event at 1.0 s) from the end of the
+    # block holding its sample; republished only on a change
+    assert seen[0] == (0.0, [])
+    assert seen[1][1] == ['fault/gear']
+    assert 1.0 <= seen[1][0] <= 1.0 + 1024 / RATE
+    assert len(seen) == 2
+
+
 def test_sigint_leaves_a_readable_bag(tmp_path):
     """Ctrl-C during a long batch: exit 130 and a bag that opens."""
     from pathlib import Path
