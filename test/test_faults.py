@@ -228,18 +228,79 @@ def test_inner_race_spall_envelope_peaks_at_bpfi_with_shaft_sidebands():
 
 
 def test_ball_spall_on_rb2_envelope_at_twice_bsf():
-    """A ball spall on RB2 hits a race twice per spin turn: 2 BSF."""
+    """A ball spall on RB2 hits a race twice per spin turn: 2 BSF +/- FTF."""
     model, sig = steady({'bearing_kind': 'ball', 'bearing_location': 'rb2'})
     labels = active_faults(model.config, 1.3, np.mean(sig['motor_speed']))
     bsf = labels[0]['characteristic_frequency_hz']
     # RB2 turns with the wheel: rho = 0.4545 of the motor speed
     assert labels[0]['frequencies_hz']['shaft'] == pytest.approx(
         np.mean(sig['motor_speed']) / (2 * math.pi) * 0.05 / 0.11, rel=1e-9)
+    ftf = labels[0]['frequencies_hz']['ftf']
     freq, env = envelope_spectrum(sig['rb2_ay'])
-    f_peak, _ = _peak(freq, env, 1.5 * bsf, 2.5 * bsf)
-    assert f_peak == pytest.approx(2.0 * bsf, rel=0.02)
+    f_peak, a_peak = _peak(freq, env, 1.5 * bsf, 2.5 * bsf)
+    # the spalled ball carries load only in the load zone: 2 BSF
+    # amplitude-modulated at FTF (4.3 Hz), and the strongest of the three
+    # lines may be a sideband; each is within 1 Hz (one bin) of its place
+    assert min(abs(f_peak - 2.0 * bsf - k * ftf) for k in (-1, 0, 1)) <= 1.0
+    freq_h, env_h = envelope_spectrum(steady()[1]['rb2_ay'])
+    for k in (-1, 0, 1):
+        f0 = 2.0 * bsf + k * ftf
+        assert line(freq, env, f0, 1.0) > 0.3 * a_peak
+        assert line(freq_h, env_h, f0, 1.0) < 0.01 * a_peak
     assert sig['spall_force'].max() > 0.0
     assert steady()[1]['spall_force'].max() == 0.0
+
+
+def _ball_force(depth, fp_base, u, phi):
+    fp = fp_base.copy()
+    fp[kernel.F_DEPTH] = depth
+    force = np.zeros(2)
+    removed = kernel.spall_force_py(u, phi, fp, force)
+    return removed, force
+
+
+def test_spall_force_is_the_hertz_loss_capped_by_the_linear_ball():
+    """Shallow: the eq. 4/8 loss of one ball; deep: the linear ball force."""
+    config = SpindleConfig().replace(**{'fault.bearing_kind': 'outer',
+                                        'fault.bearing_width': 2e-3})
+    fp = FaultSchedule(config).vector(0.0)
+    u = np.zeros(8)
+    static = np.array([fp[kernel.F_SX], fp[kernel.F_SY]])
+    u[1:3] = static - np.array([fp[kernel.F_OFF_X], fp[kernel.F_OFF_Y]])
+    # turn the cage so that ball 0 sits at the load zone's centre, which
+    # is the middle of the spall (bearing_angle = 0)
+    centre = math.atan2(static[1], static[0])
+    phi = centre / (fp[kernel.F_CAGE] * fp[kernel.F_SHAFT])
+    b = config.bearing
+    delta = np.hypot(*static) - b.clearance_rb1
+    cs = np.array([math.cos(centre), math.sin(centre)])
+    removed, force = _ball_force(1e-8, fp, u, phi)
+    hertz = b.hertz_constant_rb1 * (delta ** 1.5 - (delta - 1e-8) ** 1.5)
+    # only ball 0 is in the 2 mm spall (the balls are 16 mm apart)
+    assert removed == pytest.approx(hertz, rel=1e-9)
+    # it no longer pushes the shaft back: the added force is along +psi
+    assert force == pytest.approx(hertz * cs, rel=1e-9)
+    # a spall deeper than the deflection unloads the ball: the linear
+    # model's share of it, K ds^1.5 (at the static point), is removed
+    removed, _ = _ball_force(1e-4, fp, u, phi)
+    assert removed == pytest.approx(b.hertz_constant_rb1 * delta ** 1.5,
+                                    rel=1e-9)
+
+
+@pytest.mark.parametrize('location', ['rb1', 'rb2'])
+def test_deep_wide_spall_stays_bounded(location):
+    """A 0.5 mm deep, 12 mm wide spall: stable, no runaway into it."""
+    model, sig = steady({'bearing_kind': 'inner', 'bearing_depth': 5e-4,
+                         'bearing_width': 12e-3,
+                         'bearing_location': location}, duration=0.5)
+    healthy = steady(duration=0.5)[1]
+    acc = sig[f'{location}_ay']
+    assert np.isfinite(acc).all()
+    assert np.mean(sig['motor_speed']) == pytest.approx(
+        np.mean(healthy['motor_speed']), rel=0.01)
+    # louder than healthy, but within a few times its peak
+    peak_h = np.abs(healthy[f'{location}_ay']).max()
+    assert peak_h < np.abs(acc).max() < 20.0 * peak_h
 
 
 def test_spall_integration_converges_at_second_order():

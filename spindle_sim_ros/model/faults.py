@@ -154,11 +154,20 @@ def hertz_offset(config: SpindleConfig, location: str) -> np.ndarray:
     clr = b.clearance_rb1 if location == 'rb1' else b.clearance_rb2
     ca = math.radians(b.contact_angle)
     k_lin = linearised_stiffness(load, b.n_balls, kh, clr, ca)
-    positions = 16
+    positions = 16  # as linearised_stiffness
     d_hertz = np.mean([static_deflection(
         load, ball_angles(b.n_balls, 2.0 * np.pi * i / positions / b.n_balls),
         kh, clr, ca) for i in range(positions)], axis=0)
     return d_hertz - np.linalg.solve(k_lin, load)
+
+
+def structure_bearing(config: SpindleConfig, location: str) -> np.ndarray:
+    """Return the linearised [k_ij] of a bearing (eq. 9-10), as in K0."""
+    b = config.bearing
+    kh = b.hertz_constant_rb1 if location == 'rb1' else b.hertz_constant_rb2
+    clr = b.clearance_rb1 if location == 'rb1' else b.clearance_rb2
+    return linearised_stiffness(_static_load(config, location), b.n_balls,
+                                kh, clr, math.radians(b.contact_angle))
 
 
 class FaultSchedule:
@@ -203,15 +212,21 @@ class FaultSchedule:
         load = _static_load(config, loc)
         centre = math.atan2(load[1], load[0])
         angle = math.radians(f.bearing_angle)
+        # races: the spall is centred on its angle
         fp[kernel.F_ANGLE] = angle if f.bearing_kind == 'ball' else \
-            centre + angle
+            centre + angle - 0.5 * fp[kernel.F_WIDTH]
         fp[kernel.F_NBALLS] = b.n_balls
         fp[kernel.F_KH] = b.hertz_constant_rb1 if loc == 'rb1' else \
             b.hertz_constant_rb2
         fp[kernel.F_CLR] = b.clearance_rb1 if loc == 'rb1' else \
             b.clearance_rb2
         fp[kernel.F_COS_CA] = ca
-        fp[kernel.F_OFF_X], fp[kernel.F_OFF_Y] = hertz_offset(config, loc)
+        offset = hertz_offset(config, loc)
+        fp[kernel.F_OFF_X], fp[kernel.F_OFF_Y] = offset
+        # the Hertz static deflection, for the linear-model cap of a ball
+        static = np.linalg.solve(structure_bearing(config, loc), load) \
+            + offset
+        fp[kernel.F_SX], fp[kernel.F_SY] = static
         fp[kernel.F_CAGE] = 0.5 * (1.0 - r)
         fp[kernel.F_SPIN] = pd / (2.0 * d) * (1.0 - r * r)
         # the wheel shaft turns backwards in the DOF convention (structure)

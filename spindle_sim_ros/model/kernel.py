@@ -37,8 +37,9 @@ Faults (:mod:`spindle_sim_ros.model.faults`) enter through the fault
 vector ``fp`` (layout ``F_*``). A gear tooth fault lowers ``k_e(t)``
 while the faulty tooth pair is in contact, so it stays inside the
 rank-one term; a bearing spall adds the force that the lost ball
-deflection of eq. 8 removes from the Hertz force of eq. 4, evaluated
-explicitly at a displacement predicted to the end of the step. All fault
+deflection of eq. 8 removes from the Hertz force of eq. 4
+(``spall_force_py``), evaluated explicitly at a displacement predicted to
+the end of the step. All fault
 terms sit behind one branch on ``fp[F_ANY]``: the healthy step costs what
 it did before.
 """
@@ -86,8 +87,8 @@ N_CHANNELS = len(CHANNELS)
 (F_ANY, F_GEAR_ON, F_GEAR_PIT, F_GEAR_WHEEL, F_GEAR_TOOTH, F_GEAR_SEV,
  F_Z2, F_BRG_ON, F_BRG_DOF, F_BRG_KIND, F_DEPTH, F_WIDTH, F_ANGLE,
  F_NBALLS, F_KH, F_CLR, F_COS_CA, F_OFF_X, F_OFF_Y, F_CAGE, F_SPIN,
- F_SHAFT) = range(22)
-N_FAULT = 22
+ F_SHAFT, F_SX, F_SY) = range(24)
+N_FAULT = 24
 # bearing spall kinds (F_BRG_KIND)
 SPALL_OUTER, SPALL_INNER, SPALL_BALL = 1, 2, 3
 
@@ -167,16 +168,24 @@ def gear_fault_loss_py(phi, p, fp):
 
 def spall_force_py(u, phi, fp, force):
     """
-    Set ``force`` to the change of the bearing force that a spall makes.
+    Set ``force`` to the force a spall adds on its bearing's DOFs.
 
     Ball j sits at ``psi_j = cage + 2 pi j / n`` (cage angle = FTF ratio
     times the shaft angle) and is compressed by
     ``delta_j = (x cos psi_j + y sin psi_j) cos alpha0 - d`` (eq. 5-6 in
-    the plane), the shaft displacement (x, y) being ``u`` plus the offset
-    from the linearised to the Hertz static deflection. Inside the spall
-    the deflection loses the half-sine ``C_r`` of eq. 8 and the ball force
-    of eq. 4 drops: ``force = F(delta - C_r) - F(delta)`` (only the
-    defect's share; the healthy bearing stays linearised in K0).
+    the plane), (x, y) being ``u`` plus the offset from the linearised to
+    the Hertz static deflection. Inside the spall the deflection loses the
+    half-sine ``C_r`` of eq. 8, and the ball's force of eq. 4 drops by
+
+        ``dF_j = K delta_j^1.5 - K (delta_j - C_r)_+^1.5``,
+
+    capped at the force the linearised bearing of K0 gives that ball,
+    ``K ds_j^1.5 + 1.5 K ds_j^0.5 (delta_j - ds_j)`` (``ds_j`` its static
+    deflection). The cap acts only when the ball is (nearly) unloaded: a
+    ball cannot give up more than the linear model lends it, so the shaft
+    cannot sink into a deep spall without bound (the linear neighbours do
+    not stiffen as Hertz balls would). Only the defect's share is added:
+    the healthy bearing stays linearised.
 
     Parameters
     ----------
@@ -189,6 +198,12 @@ def spall_force_py(u, phi, fp, force):
     force : ndarray, shape (2,)
         Output, N, on the bearing's (x, y) DOFs.
 
+    Returns
+    -------
+    float
+        Sum of the ball forces the spall removes, N (0 while no ball is
+        in it): the ground truth of the impacts.
+
     """
     dof = int(fp[F_BRG_DOF])
     dx = u[dof] + fp[F_OFF_X]
@@ -199,9 +214,11 @@ def spall_force_py(u, phi, fp, force):
     kind = int(fp[F_BRG_KIND])
     width = fp[F_WIDTH]
     ca = fp[F_COS_CA]
+    kh = fp[F_KH]
     two_pi = 2.0 * math.pi
     fx = 0.0
     fy = 0.0
+    removed = 0.0
     for j in range(n_balls):
         psi = cage + two_pi * j / n_balls
         if kind == SPALL_BALL:
@@ -227,11 +244,23 @@ def spall_force_py(u, phi, fp, force):
         lost = delta * math.sqrt(delta)
         if reduced > 0.0:
             lost -= reduced * math.sqrt(reduced)
+        # the cap: the ball's force in the linearised bearing
+        ds = (fp[F_SX] * cpsi + fp[F_SY] * spsi) * ca - fp[F_CLR]
+        linear = 0.0
+        if ds > 0.0:
+            root = math.sqrt(ds)
+            linear = ds * root + 1.5 * root * (delta - ds)
+        if linear < lost:
+            lost = linear
+        if lost <= 0.0:
+            continue
+        removed += kh * lost
         # eq. 4 pushes back with -K delta^1.5 cos(alpha0) (cos, sin)
-        fx += fp[F_KH] * lost * ca * cpsi
-        fy += fp[F_KH] * lost * ca * spsi
+        fx += kh * lost * ca * cpsi
+        fy += kh * lost * ca * spsi
     force[0] = fx
     force[1] = fy
+    return removed
 
 
 def drive_torques_py(omega, p, cmd):
@@ -292,11 +321,10 @@ def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x, fp):
     x[X_SPALL] = 0.0
     if fp[F_BRG_ON] > 0.5:
         fb = np.zeros(2)
-        spall_force(x[X_U:X_U + 8], x[X_PHI], fp, fb)
+        x[X_SPALL] = spall_force(x[X_U:X_U + 8], x[X_PHI], fp, fb)
         dof = int(fp[F_BRG_DOF])
         f[dof] += fb[0]
         f[dof + 1] += fb[1]
-        x[X_SPALL] = math.sqrt(fb[0] * fb[0] + fb[1] * fb[1])
     beta = p[P_BETA]
     y = np.zeros(8)
     gy = 0.0
@@ -431,10 +459,9 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
                     # the local error O(dt^3)
                     for i in range(8):
                         u_pred[i] = u[i] + dt * v[i] + 0.5 * dt * dt * acc[i]
-                    spall_force(u_pred, phi, fp, fb)
+                    spall = spall_force(u_pred, phi, fp, fb)
                     f[dof] += fb[0]
                     f[dof + 1] += fb[1]
-                    spall = math.sqrt(fb[0] * fb[0] + fb[1] * fb[1])
             # right-hand side of Newmark (gamma = 1/2, beta_N = 1/4) with
             # C = beta K(t): f + M (a0 u + a2 v + a) + beta K (a1 u + v)
             gy = 0.0
