@@ -111,10 +111,11 @@ def run_batch(model, duration, block_size=25600, progress=True,
         runner.initial_commands() if runner else commands)
     chunks = []
     start = time.perf_counter()
-    with tqdm(total=round(total / model.rate, 3), unit='sim s',
+    # counted in samples (exact), shown in simulated seconds
+    with tqdm(total=total, unit='sim s', unit_scale=1.0 / model.rate,
               disable=not progress, file=sys.stderr, desc='simulating',
               bar_format='{l_bar}{bar}| {n:.2f}/{total:.2f} sim s '
-              '[{elapsed}<{remaining}, {postfix}]') as bar:
+              '[{elapsed}<{remaining}{postfix}]') as bar:
         done = 0
         while done < total:
             n = min(block_size, total - done)
@@ -132,7 +133,7 @@ def run_batch(model, duration, block_size=25600, progress=True,
             rtf = done / model.rate / wall if wall > 0 else 0.0
             if sink is not None:
                 sink(block, commands, model, rtf)
-            bar.update(round(n / model.rate, 6))
+            bar.update(n)
             bar.set_postfix_str(f'{rtf:.1f}x real time', refresh=False)
             if stop is not None and stop():
                 break
