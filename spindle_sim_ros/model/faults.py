@@ -45,7 +45,7 @@ base radii of Table 2; the tooth-count ratio Z1/Z2 would give 0.5).
 """
 
 import math
-from typing import Dict, List
+from typing import Dict, List, Optional
 
 import numpy as np
 
@@ -139,7 +139,8 @@ def _static_load(config: SpindleConfig, location: str) -> np.ndarray:
     return sign * config.bearing.static_load * loa
 
 
-def hertz_offset(config: SpindleConfig, location: str) -> np.ndarray:
+def hertz_offset(config: SpindleConfig, location: str,
+                 k_lin: Optional[np.ndarray] = None) -> np.ndarray:
     """
     Return the Hertz minus the linearised static deflection of a bearing, m.
 
@@ -147,13 +148,15 @@ def hertz_offset(config: SpindleConfig, location: str) -> np.ndarray:
     (eq. 9-10), which carries the static load W at ``[k]^-1 W``; the Hertz
     law carries it at the static deflection of eq. 4. Adding this offset
     to u gives the displacement the Hertz law of the spall force sees.
+    ``k_lin`` is the bearing's [k_ij] when known (``Structure``).
     """
     b = config.bearing
     load = _static_load(config, location)
     kh = b.hertz_constant_rb1 if location == 'rb1' else b.hertz_constant_rb2
     clr = b.clearance_rb1 if location == 'rb1' else b.clearance_rb2
     ca = math.radians(b.contact_angle)
-    k_lin = linearised_stiffness(load, b.n_balls, kh, clr, ca)
+    if k_lin is None:
+        k_lin = linearised_stiffness(load, b.n_balls, kh, clr, ca)
     positions = 16  # as linearised_stiffness
     d_hertz = np.mean([static_deflection(
         load, ball_angles(b.n_balls, 2.0 * np.pi * i / positions / b.n_balls),
@@ -178,11 +181,14 @@ class FaultSchedule:
     ----------
     config : SpindleConfig
         Configuration; ``config.fault`` holds the faults.
+    structure : Structure, optional
+        Its matrices (saves recomputing the bearing stiffness).
 
     """
 
-    def __init__(self, config: SpindleConfig):
+    def __init__(self, config: SpindleConfig, structure=None):
         self.config = config
+        self._structure = structure
         f = config.fault
         self.gear_active = f.gear_kind != 'none'
         self.bearing_active = f.bearing_kind != 'none'
@@ -221,11 +227,15 @@ class FaultSchedule:
         fp[kernel.F_CLR] = b.clearance_rb1 if loc == 'rb1' else \
             b.clearance_rb2
         fp[kernel.F_COS_CA] = ca
-        offset = hertz_offset(config, loc)
+        if self._structure is None:
+            k_lin = structure_bearing(config, loc)
+        else:
+            k_lin = self._structure.bearing_rb1 if loc == 'rb1' else \
+                self._structure.bearing_rb2
+        offset = hertz_offset(config, loc, k_lin)
         fp[kernel.F_OFF_X], fp[kernel.F_OFF_Y] = offset
         # the Hertz static deflection, for the linear-model cap of a ball
-        static = np.linalg.solve(structure_bearing(config, loc), load) \
-            + offset
+        static = np.linalg.solve(k_lin, load) + offset
         fp[kernel.F_SX], fp[kernel.F_SY] = static
         fp[kernel.F_CAGE] = 0.5 * (1.0 - r)
         fp[kernel.F_SPIN] = pd / (2.0 * d) * (1.0 - r * r)

@@ -56,9 +56,10 @@ MAX_RIGID_STEP = 0.5
 #: smallest damping ratio accepted: without damping the time-varying mesh
 #: stiffness pumps the modes it excites parametrically with no threshold
 #: (growth x3 per 0.5 s at 400 Hz supply, x3700 with the sharpest mesh
-#: ramp); 0.005 keeps every range edge bounded. Constant mesh stiffness
+#: ramp); a cracked or pitted tooth of severity 1 still grows at 0.01 and
+#: is bounded from 0.02 on. Constant mesh stiffness without a gear fault
 #: may run undamped (test_integrator's energy check)
-MIN_DAMPING_RATIO = 0.005
+MIN_DAMPING_RATIO = 0.02
 
 
 class NumericalError(RuntimeError):
@@ -207,7 +208,7 @@ class SpindleModel:
         self._check_motor_law()
         self._check_step()
         self.params = self._parameter_vector()
-        self.faults = FaultSchedule(self.config)
+        self.faults = FaultSchedule(self.config, self.structure)
         self._prepare_solver()
 
     # -- construction ------------------------------------------------------
