@@ -90,7 +90,7 @@ def _live_messages(scenario_path, topics, count, timeout=60.0):
                      bytes(m.data))), qos)
         sim = SpindleSimNode(context=context, parameter_overrides=[
             Parameter('scenario', value=str(scenario_path)),
-            Parameter('real_time_factor', value=5.0),
+            Parameter('real_time_factor', value=20.0),
             Parameter('block_size', value=BLOCK),
             Parameter('status_period', value=0.0)])
         nodes.append(sim)
