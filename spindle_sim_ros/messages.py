@@ -75,18 +75,24 @@ def sample_times_ns(index: Union[int, np.ndarray], rate: float) -> np.ndarray:
     """
     Return the time of global sample indices in integer nanoseconds.
 
-    Exact for any index: the first index is converted with rational
-    arithmetic, the others are offsets from it (small, exact in float64),
-    so a day-long run keeps nanosecond stamps.
+    Rounded to the nearest nanosecond and exact for any index: the first
+    index is converted with integer (or rational) arithmetic, the others
+    as small offsets from it, so a day-long run keeps nanosecond stamps.
     """
     index = np.atleast_1d(np.asarray(index, dtype=np.int64))
     if index.size == 0:
         return index
     base = int(index[0])
-    rate_q = Fraction(rate)
-    base_ns = base * 10 ** 9 / rate_q
-    base_int = int(base_ns)  # floor: indices are >= 0
-    frac = float(base_ns - base_int)
+    if float(rate).is_integer():
+        # round(i * 1e9 / r) = floor((2 i 1e9 + r) / 2 r), all in integers;
+        # the base in Python ints (no overflow), offsets in int64
+        r2 = 2 * int(rate)
+        num = 2 * base * 10 ** 9 + int(rate)
+        base_ns, rem = divmod(num, r2)
+        return base_ns + ((index - base) * (2 * 10 ** 9) + rem) // r2
+    base_q = base * 10 ** 9 / Fraction(rate)
+    base_int = int(base_q)  # floor: indices are >= 0
+    frac = float(base_q - base_int)
     offset = np.rint((index - base) * (1e9 / rate) + frac).astype(np.int64)
     return base_int + offset
 
@@ -104,6 +110,55 @@ def index_to_time(index: int, rate: float) -> Time:
 
 # -- PointCloud2 -----------------------------------------------------------
 
+class CloudLayout:
+    """
+    The fixed part of a PointCloud2 with given fields (one point per sample).
+
+    Building the PointField list and the structured dtype once per stream
+    instead of once per block keeps the per-block cost to the packing.
+
+    Parameters
+    ----------
+    fields : sequence of (name, dtype)
+        Point fields in order; float32, float64, int32 or uint8.
+
+    """
+
+    def __init__(self, fields: Sequence[Tuple[str, object]]):
+        self.dtype = np.dtype([(name, np.dtype(dt).newbyteorder('<'))
+                               for name, dt in fields])
+        self.fields = [PointField(name=name,
+                                  offset=self.dtype.fields[name][1],
+                                  datatype=_POINTFIELD_TYPES[
+                                      self.dtype.fields[name][0]],
+                                  count=1) for name in self.dtype.names]
+
+    def message(self, header: Header, data: bytes, n: int) -> PointCloud2:
+        """Return the cloud of ``n`` points packed in ``data``."""
+        msg = PointCloud2()
+        msg.header = header
+        msg.height = 1
+        msg.width = n
+        msg.fields = self.fields
+        msg.is_bigendian = False
+        msg.point_step = self.dtype.itemsize
+        msg.row_step = self.dtype.itemsize * n
+        # array('B') is the field's own type: assigned without a per-byte
+        # check
+        msg.data = array.array('B', data)
+        msg.is_dense = True
+        return msg
+
+    def pack(self, header: Header, columns: Sequence[np.ndarray]
+             ) -> PointCloud2:
+        """Return the cloud of equally long columns, in field order."""
+        n = len(columns[0]) if len(columns) else 0
+        rec = np.empty(n, dtype=self.dtype)
+        for name, col in zip(self.dtype.names, columns):
+            rec[name] = col
+        return self.message(header, rec.tobytes(), n)
+
+
 def encode_cloud(header: Header, columns: Sequence[Tuple[str, np.ndarray]]
                  ) -> PointCloud2:
     """
@@ -118,26 +173,9 @@ def encode_cloud(header: Header, columns: Sequence[Tuple[str, np.ndarray]]
         (float32, float64, int32 or uint8, stored little-endian).
 
     """
-    dtype = np.dtype([(name, np.asarray(col).dtype.newbyteorder('<'))
-                      for name, col in columns])
-    n = len(columns[0][1]) if columns else 0
-    rec = np.empty(n, dtype=dtype)
-    for name, col in columns:
-        rec[name] = col
-    msg = PointCloud2()
-    msg.header = header
-    msg.height = 1
-    msg.width = n
-    msg.fields = [PointField(name=name, offset=dtype.fields[name][1],
-                             datatype=_POINTFIELD_TYPES[dtype.fields[name][0]],
-                             count=1) for name in dtype.names]
-    msg.is_bigendian = False
-    msg.point_step = dtype.itemsize
-    msg.row_step = dtype.itemsize * n
-    # array('B') is the field's own type: assigned without a per-byte check
-    msg.data = array.array('B', rec.tobytes())
-    msg.is_dense = True
-    return msg
+    layout = CloudLayout([(name, np.asarray(col).dtype)
+                          for name, col in columns])
+    return layout.pack(header, [col for _, col in columns])
 
 
 _NUMPY_TYPES = {PointField.INT8: 'i1', PointField.UINT8: 'u1',
@@ -328,6 +366,21 @@ class BlockEncoder:
                                    len(self._accel_cols))
         self.imu = {s: ImuEncoder(f) for s, f in self.sensor_frames.items()}
         self._next_index = None
+        self._vib_cols = [CHANNELS.index(ch) for s in SENSORS
+                          for ch in SENSORS[s]]
+        self.vibration_layout = CloudLayout(
+            [('t', np.float64)] + [(f'{s}_{axis}', np.float32)
+                                   for s in SENSORS for axis in 'xy'])
+        # truth: float64 columns first, so a block packs as two slabs
+        self._truth64 = [CHANNELS.index(c) for c in CHANNELS
+                         if c in TRUTH_FLOAT64]
+        self._truth32 = [CHANNELS.index(c) for c in CHANNELS
+                         if c not in TRUTH_FLOAT64]
+        self.truth_layout = CloudLayout(
+            [('t', np.float64)]
+            + [(CHANNELS[k], np.float64) for k in self._truth64]
+            + [(CHANNELS[k], np.float32) for k in self._truth32])
+        self._t = np.zeros(0)
 
     def reset(self) -> None:
         """Forget the filter history (the next block may start anywhere)."""
@@ -339,25 +392,34 @@ class BlockEncoder:
         return Header(stamp=index_to_time(index, self.rate),
                       frame_id=frame_id)
 
+    def _offsets(self, n: int) -> np.ndarray:
+        # the t column, s since the stamp, cached for the usual block size
+        if len(self._t) != n:
+            self._t = np.arange(n) / self.rate
+        return self._t
+
+    def _slabs(self, n: int, slabs) -> bytes:
+        # one (n, bytes) array per dtype, side by side: a few numpy
+        # operations per block instead of one per field
+        return np.hstack([np.ascontiguousarray(a).view(np.uint8).reshape(n, -1)
+                          for a in slabs]).tobytes()
+
     def vibration(self, block: Block) -> PointCloud2:
         """Return every accelerometer sample of the block (one point each)."""
         n = len(block)
-        columns = [('t', np.arange(n) / self.rate)]
-        for sensor, (cx, cy) in SENSORS.items():
-            columns.append((f'{sensor}_x', block[cx].astype(np.float32)))
-            columns.append((f'{sensor}_y', block[cy].astype(np.float32)))
-        return encode_cloud(self.header(block.start_index, self.frame_spindle),
-                            columns)
+        data = self._slabs(n, [self._offsets(n)[:, None],
+                               block.data[:, self._vib_cols].astype('<f4')])
+        return self.vibration_layout.message(
+            self.header(block.start_index, self.frame_spindle), data, n)
 
     def truth(self, block: Block) -> PointCloud2:
         """Return every model signal of the block at the DAQ rate."""
         n = len(block)
-        columns = [('t', np.arange(n) / self.rate)]
-        for k, name in enumerate(CHANNELS):
-            dtype = np.float64 if name in TRUTH_FLOAT64 else np.float32
-            columns.append((name, block.data[:, k].astype(dtype)))
-        return encode_cloud(self.header(block.start_index, self.frame_spindle),
-                            columns)
+        data = self._slabs(n, [self._offsets(n)[:, None],
+                               block.data[:, self._truth64].astype('<f8'),
+                               block.data[:, self._truth32].astype('<f4')])
+        return self.truth_layout.message(
+            self.header(block.start_index, self.frame_spindle), data, n)
 
     def accel(self, block: Block) -> Dict[str, List[Message]]:
         """Return the anti-aliased, decimated Imu messages per sensor."""

@@ -31,6 +31,7 @@ node then runs the late blocks back to back until it has caught up: it
 never drops or repeats samples.
 """
 
+import gc
 import math
 import os
 import sys
@@ -84,13 +85,18 @@ READ_ONLY_NODE = 'read-only: takes effect at start only'
 
 LATE_MIN = 0.02  # s, smallest lateness counted as an overrun
 TICK_BUDGET = 0.05  # s of wall time a tick may spend catching up
+#: shortest timer period, s: each executor wake-up costs ~0.5 ms of
+#: Python, so above 25 blocks/s (real_time_factor > 2 at the defaults) a
+#: tick runs several blocks instead of waking up more often
+MIN_TICK = 0.02
+HISTORY_SECONDS = 2.0  # s of simulated time kept by each data writer
 
 
 def _qos(depth: int) -> QoSProfile:
     # REP 2003: system default reliability (reliable) and durability
     # (volatile); the depth is explicit because the RMW's default (1 for
     # Fast DDS) would let a reliable writer overwrite unacknowledged Imu
-    # samples of a 64-message block burst
+    # samples of a 64-message block burst (see HISTORY_SECONDS)
     return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
@@ -170,6 +176,7 @@ class SpindleSimNode(Node):
         self.rejected_parameters = 0
         self.numerical_errors = 0
         self.blocks = 0
+        self._max_lateness = 0.0  # s, worst block lateness this period
         self.run_state = 'stopped'
         self._last_block = None
         self._prev_mean_speed: Optional[float] = None
@@ -278,22 +285,38 @@ class SpindleSimNode(Node):
     # -- interfaces --------------------------------------------------------
 
     def _create_interfaces(self) -> None:
-        rate_ratio = self.config.sensor.daq_rate_hz / \
-            self.config.sensor.imu_rate_hz
-        imu_per_block = int(math.ceil(self.params.block_size / rate_ratio))
+        # Writer history: HISTORY_SECONDS of simulated time per stream. A
+        # reliable KEEP_LAST writer drops what a reader has not
+        # acknowledged once its history is full, so this is how far a
+        # subscriber may lag (a busy machine, a catch-up burst) without
+        # losing samples; 2 s is ~11 MB of messages at the defaults.
+        blocks = max(10, int(math.ceil(HISTORY_SECONDS * self.config.sensor
+                                       .daq_rate_hz / self.params.block_size)))
+        imu = max(100, int(math.ceil(HISTORY_SECONDS *
+                                     self.config.sensor.imu_rate_hz)))
         self.pubs = {
             'vibration': self.create_publisher(PointCloud2, 'vibration',
-                                               _qos(10)),
-            'truth': self.create_publisher(PointCloud2, 'truth', _qos(10)),
+                                               _qos(blocks)),
+            'truth': self.create_publisher(PointCloud2, 'truth',
+                                           _qos(blocks)),
             'joint_states': self.create_publisher(JointState, 'joint_states',
-                                                  _qos(10)),
+                                                  _qos(blocks)),
             'mesh_force': self.create_publisher(WrenchStamped, 'mesh_force',
-                                                _qos(10)),
+                                                _qos(blocks)),
         }
         for sensor in messages.SENSORS:
-            # room for several blocks of samples (catch-up bursts)
             self.pubs[f'accel/{sensor}'] = self.create_publisher(
-                Imu, f'accel/{sensor}', _qos(max(100, 8 * imu_per_block)))
+                Imu, f'accel/{sensor}', _qos(imu))
+        # The Imu streams publish serialized bytes, 128 per block: calling
+        # the rclpy publisher's C handle directly skips the Python wrapper
+        # (type dispatch and a context manager per message, about half the
+        # cost); where rclpy lacks it, Publisher.publish(bytes) is used
+        self._raw_publish = {}
+        for topic, pub in self.pubs.items():
+            handle = getattr(pub, '_Publisher__publisher', None)
+            if topic.startswith('accel/') and \
+                    hasattr(handle, 'publish_raw'):
+                self._raw_publish[topic] = handle.publish_raw
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics',
                                               _qos(10))
         latched = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
@@ -397,10 +420,8 @@ class SpindleSimNode(Node):
     def _start_timer(self) -> None:
         if self._timer is not None:
             self.destroy_timer(self._timer)
-        # rclpy timers do not keep up below ~1 ms; faster rates run
-        # several blocks per tick
-        period = max(self._block_period(), 0.001)
-        self._timer = self.create_timer(period, self._tick,
+        self._tick_period = max(self._block_period(), MIN_TICK)
+        self._timer = self.create_timer(self._tick_period, self._tick,
                                         clock=self._steady)
 
     def _due(self, end_index: int) -> float:
@@ -415,9 +436,12 @@ class SpindleSimNode(Node):
             # (imports, discovery) is not a simulation overrun
             self._anchor()
         period = self._block_period()
-        late_limit = max(period, LATE_MIN)
+        # the first block of a tick is normally up to one tick minus one
+        # block late; an overrun is a block later than that by more than
+        # one block period (at least LATE_MIN)
+        late_limit = self._tick_period - period + max(period, LATE_MIN)
         n = self.params.block_size
-        while True:
+        while self.context.ok():  # SIGINT/SIGTERM shut it down: stop
             now = self._now()
             # run a block once the wall clock is within half a block of its
             # end: timer jitter then neither skips nor doubles ticks
@@ -426,6 +450,7 @@ class SpindleSimNode(Node):
                 return
             if lateness > late_limit:
                 self.overruns += 1
+            self._max_lateness = max(self._max_lateness, lateness)
             self._step(n)
             if self._now() - start > TICK_BUDGET:
                 return  # let services and subscriptions in; resume next tick
@@ -467,12 +492,16 @@ class SpindleSimNode(Node):
             self.clock_pub.publish(ClockMsg(clock=messages.index_to_time(
                 last, block.rate)))
         for topic, msg in self.encoder.encode(block).items():
-            pub = self.pubs[topic]
             if isinstance(msg, list):
-                for m in msg:
-                    pub.publish(m)
+                publish = self._raw_publish.get(topic)
+                if publish is not None and msg and isinstance(msg[0], bytes):
+                    for m in msg:
+                        publish(m)
+                else:
+                    for m in msg:
+                        self.pubs[topic].publish(m)
             else:
-                pub.publish(msg)
+                self.pubs[topic].publish(msg)
 
     def _classify(self, block) -> None:
         speed = block['motor_speed']
@@ -541,6 +570,7 @@ class SpindleSimNode(Node):
         self._diag_mark = self._mark()
         motor, spindle, mesh = self.speeds()
         rtf = self.params.real_time_factor
+        max_lateness, self._max_lateness = self._max_lateness, 0.0
         level, message = DiagnosticStatus.OK, self.run_state
         if new_errors:
             level, message = DiagnosticStatus.ERROR, \
@@ -565,6 +595,7 @@ class SpindleSimNode(Node):
             'real_time_factor': rtf,
             'achieved_real_time_factor': achieved,
             'overruns': self.overruns,
+            'max_lateness_ms': 1e3 * max_lateness,
             'rejected_commands': self.rejected_commands,
             'rejected_parameters': self.rejected_parameters,
             'numerical_errors': self.numerical_errors,
@@ -653,12 +684,22 @@ def main(args: Optional[List[str]] = None) -> int:
     node = None
     try:
         node = SpindleSimNode()
+        # numba, scipy and rclpy leave ~10^5 long-lived objects: a full
+        # collection through them stalls a tick by ~40 ms; freezing them
+        # keeps collections to the objects the loop creates
+        gc.collect()
+        gc.freeze()
         rclpy.spin(node)
     except StartupError as err:
         print(f'{NODE_NAME}: {err}', file=sys.stderr)
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass  # SIGINT / SIGTERM: a normal way to stop the node
+    except Exception:  # noqa: B902
+        # a signal shuts the context down while a callback may still be
+        # publishing (its 'context is invalid' error is part of stopping)
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

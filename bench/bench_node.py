@@ -1,0 +1,331 @@
+#!/usr/bin/env python3
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Benchmark of the ``spindle_sim`` node (issue 3 targets).
+
+Measures, each node in its own process (``python -m spindle_sim_ros.node``):
+
+1. CPU use of one node at the default configuration in real time, as a
+   fraction of one core (``/proc/<pid>/stat`` utime + stime over a window
+   after a warm-up), with a subscriber process taking every data topic
+   (so DDS delivery is included). Target: <= 0.25.
+2. The highest ``real_time_factor`` the node sustains without overruns
+   (no subscriber; overruns and simulated time read from its
+   ``diagnostics``). Target: >= 10.
+3. How many nodes in namespaces run in real time at once (each without
+   overruns and at an achieved real-time factor >= 0.98). Target: >= 4.
+
+Usage::
+
+    python bench/bench_node.py          # table
+    python bench/bench_node.py --json   # JSON
+
+DDS stays on loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) in a
+domain of its own (``ROS_DOMAIN_ID``, default derived from the pid).
+"""
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+SUBSCRIBER = r"""
+import sys, rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import Imu, PointCloud2
+rclpy.init()
+node = Node('bench_subscriber')
+qos = QoSProfile(depth=1000)
+for topic, kind in (('vibration', PointCloud2), ('truth', PointCloud2),
+                    ('accel/rb1', Imu), ('accel/rb2', Imu)):
+    # raw: take the serialized bytes, as a logger or bag writer would
+    node.create_subscription(kind, topic, lambda m: None, qos, raw=True)
+try:
+    rclpy.spin(node)
+except BaseException:
+    pass
+"""
+
+
+def environment():
+    """Return the environment of the benchmark's processes."""
+    env = dict(os.environ)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 80))
+    env['PYTHONPATH'] = ROOT + (os.pathsep + env['PYTHONPATH']
+                                if env.get('PYTHONPATH') else '')
+    return env
+
+
+def start_node(env, ns='', *params):
+    """Start one node; return its Popen."""
+    cmd = [sys.executable, '-m', 'spindle_sim_ros.node', '--ros-args',
+           '-p', 'status_period:=0.0']
+    if ns:
+        cmd += ['-r', f'__ns:={ns}']
+    for p in params:
+        cmd += ['-p', p]
+    return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+
+
+def stop(procs):
+    """Stop processes with SIGINT, then kill what is left."""
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    for p in procs:
+        try:
+            p.wait(10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def cpu_times():
+    """Return (total, steal) CPU ticks of the machine from /proc/stat."""
+    with open('/proc/stat') as f:
+        values = [int(v) for v in f.readline().split()[1:]]
+    return sum(values[:8]), values[7]
+
+
+def cpu_seconds(pid):
+    """Return user + system CPU time of a process, s."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+class DiagnosticsProbe:
+    """Reads the diagnostics of nodes in the given namespaces."""
+
+    def __init__(self, namespaces):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = Node('bench_probe', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.last = dict.fromkeys(namespaces)
+        for ns in namespaces:
+            self.node.create_subscription(
+                DiagnosticArray, f'{ns}/diagnostics',
+                self._store(ns), 10)
+
+    def _store(self, ns):
+        def cb(msg):
+            values = {kv.key: kv.value for kv in msg.status[0].values}
+            self.last[ns] = (time.monotonic(), float(values['sim_time_s']),
+                             int(values['overruns']), int(values['blocks']))
+        return cb
+
+    def spin(self, seconds):
+        """Spin for ``seconds`` of wall time."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def wait_all(self, timeout):
+        """Spin until every node has reported; return whether they did."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if all(v is not None for v in self.last.values()):
+                return True
+            self.executor.spin_once(timeout_sec=0.05)
+        return False
+
+    def close(self):
+        """Shut the probe down."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.shutdown(context=self.context)
+
+
+def measure(env, namespaces, params, warmup, window):
+    """
+    Run nodes, return per node (achieved real-time factor, overruns, blocks).
+
+    Overruns and simulated time are differences of two diagnostics
+    messages ``window`` seconds apart, after ``warmup`` seconds.
+    """
+    procs = [start_node(env, ns, *params) for ns in namespaces]
+    probe = DiagnosticsProbe(namespaces)
+    try:
+        if not probe.wait_all(30.0):
+            return None
+        probe.spin(warmup)
+        first = dict(probe.last)
+        total0, steal0 = cpu_times()
+        probe.spin(window)
+        total1, steal1 = cpu_times()
+        # CPU time the hypervisor gave to other guests: stalls the node
+        # cannot avoid (a 100 ms steal is a late block at any pace)
+        measure.steal = (steal1 - steal0) / max(total1 - total0, 1)
+        out = {}
+        for ns in namespaces:
+            (w0, s0, o0, b0), (w1, s1, o1, b1) = first[ns], probe.last[ns]
+            out[ns] = ((s1 - s0) / (w1 - w0) if w1 > w0 else 0.0, o1 - o0,
+                       b1 - b0)
+        return out
+    finally:
+        probe.close()
+        stop(procs)
+
+
+def bench_cpu(env, warmup=3.0, window=5.0):
+    """Return the CPU use of one real-time node, fraction of one core."""
+    node = start_node(env)
+    sub = subprocess.Popen([sys.executable, '-c', SUBSCRIBER], env=env,
+                           stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+    try:
+        time.sleep(warmup)
+        c0, t0 = cpu_seconds(node.pid), time.monotonic()
+        time.sleep(window)
+        c1, t1 = cpu_seconds(node.pid), time.monotonic()
+        return (c1 - c0) / (t1 - t0)
+    finally:
+        stop([node, sub])
+
+
+def sustained(achieved, requested, overruns, blocks):
+    """
+    Return whether a run kept up with the requested pace.
+
+    Kept up: achieved >= 98 % of the requested factor and at most 1 % of
+    the blocks late (an occasional catch-up after a stall of the shared
+    machine, not a growing lag).
+    """
+    return achieved >= 0.98 * requested and overruns <= 0.01 * blocks
+
+
+def bench_rtf(env, factors=(10, 20, 30, 40, 60, 80)):
+    """
+    Sweep real_time_factor (one node, no subscriber).
+
+    Returns (highest factor with no overrun, highest factor sustained,
+    [(factor, achieved, overruns, blocks)]); stops at the first factor
+    that is not sustained.
+    """
+    clean, kept, rows = 0.0, 0.0, []
+    for factor in factors:
+        res = measure(env, [''], [f'real_time_factor:={float(factor)}'],
+                      warmup=2.0, window=4.0)
+        if res is None:
+            break
+        achieved, overruns, blocks = res['']
+        rows.append((factor, achieved, overruns, blocks, measure.steal))
+        if overruns == 0 and achieved >= 0.98 * factor:
+            clean = max(clean, float(factor))
+        if not sustained(achieved, factor, overruns, blocks):
+            break
+        kept = float(factor)
+    return clean, kept, rows
+
+
+def bench_many(env, counts=(4, 6, 8)):
+    """
+    Run n nodes in namespaces at real time at once, n = 4, 6, 8.
+
+    Returns (most nodes with no overrun, most nodes sustained,
+    [(n, worst achieved factor, total overruns, total blocks)]).
+    """
+    clean, kept, rows = 0, 0, []
+    for n in counts:
+        names = [f'/bench_spindle{k}' for k in range(n)]
+        res = measure(env, names, [], warmup=4.0, window=5.0)
+        if res is None:
+            break
+        worst = min(r[0] for r in res.values())
+        overruns = sum(r[1] for r in res.values())
+        blocks = sum(r[2] for r in res.values())
+        rows.append((n, worst, overruns, blocks, measure.steal))
+        if overruns == 0 and worst >= 0.98:
+            clean = max(clean, n)
+        if not sustained(worst, 1.0, overruns, blocks):
+            break
+        kept = n
+    return clean, kept, rows
+
+
+def main(argv=None):
+    """Run the benchmarks and print a table (or JSON)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--json', action='store_true', help='print JSON')
+    args = parser.parse_args(argv)
+    env = environment()
+    cpu = bench_cpu(env)
+    rtf_clean, rtf_kept, rtf_rows = bench_rtf(env)
+    many_clean, many_kept, many_rows = bench_many(env)
+    result = {
+        'cpu_fraction_of_one_core_at_defaults': round(cpu, 4),
+        'max_real_time_factor_without_overruns': rtf_clean,
+        'max_real_time_factor_sustained': rtf_kept,
+        'real_time_factor_trials': [
+            {'requested': f, 'achieved': round(a, 3), 'overruns': o,
+             'blocks': b, 'cpu_steal': round(st, 4)}
+            for f, a, o, b, st in rtf_rows],
+        'max_nodes_in_real_time_without_overruns': many_clean,
+        'max_nodes_in_real_time_sustained': many_kept,
+        'node_count_trials': [
+            {'nodes': n, 'worst_achieved_rtf': round(w, 3), 'overruns': o,
+             'blocks': b, 'cpu_steal': round(st, 4)}
+            for n, w, o, b, st in many_rows],
+        'cpu_count': os.cpu_count(),
+        'load_average_1min': round(os.getloadavg()[0], 2),
+        'targets': {'cpu_fraction_max': 0.25, 'real_time_factor_min': 10,
+                    'nodes_min': 4},
+    }
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    rows = [
+        ('node CPU at defaults, real time (1 = one core)', f'{cpu:.3f}',
+         '<= 0.25'),
+        ('highest real_time_factor without overruns', f'{rtf_clean:g}',
+         '>= 10'),
+        ('highest real_time_factor sustained (<= 1 % late)',
+         f'{rtf_kept:g}', '>= 10'),
+        ('spindle nodes in real time, no overruns', f'{many_clean:d}',
+         '>= 4'),
+        ('spindle nodes in real time, sustained', f'{many_kept:d}', '>= 4'),
+    ]
+    print(f'{"measure":<50} {"value":>8} {"target":>9}')
+    for name, value, target in rows:
+        print(f'{name:<50} {value:>8} {target:>9}')
+    for f, a, o, b, st in rtf_rows:
+        print(f'  rtf {f:>4g}: achieved {a:7.2f}, {o} of {b} blocks late, '
+              f'CPU steal {100 * st:.1f} %')
+    for n, w, o, b, st in many_rows:
+        print(f'  {n} nodes: worst achieved rtf {w:5.3f}, {o} of {b} blocks '
+              f'late, CPU steal {100 * st:.1f} %')
+    print(f'  ({os.cpu_count()} CPUs, load average '
+          f'{os.getloadavg()[0]:.2f}, shared with other work)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
