@@ -1,0 +1,130 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Block -> message encoding (rclpy's serializer, no DDS traffic)."""
+
+from fractions import Fraction
+import math
+
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import Imu, PointCloud2
+from spindle_sim_ros.messages import BlockEncoder, decode_cloud, \
+    ImuEncoder, sample_times_ns, SENSORS
+from spindle_sim_ros.model import SpindleConfig, SpindleModel
+from spindle_sim_ros.model.kernel import CHANNELS
+
+
+@pytest.fixture(scope='module')
+def blocks():
+    """Return a config and three consecutive blocks from t = 0.05 s."""
+    config = SpindleConfig()
+    model = SpindleModel(config)
+    state = model.initial_state()
+    model.advance(state, 1280)
+    return config, [model.advance(state, n) for n in (1024, 1000, 1024)]
+
+
+@pytest.mark.parametrize('start', [0, 1, 25599, 12345678901, 10 ** 13 + 3])
+def test_stamps_are_exact_nanoseconds(start):
+    idx = np.arange(start, start + 40)
+    got = sample_times_ns(idx, 25600.0)
+    # nearest nanosecond, halves up, for any index (a day has 2.2e9)
+    expected = [math.floor(Fraction(int(i) * 10 ** 9, 25600) + Fraction(1, 2))
+                for i in idx]
+    assert got.tolist() == expected
+    odd = sample_times_ns(idx, 44100.5)  # non-integer rate: rational path
+    exact = [Fraction(int(i) * 10 ** 9) / Fraction(44100.5) for i in idx]
+    # within half a nanosecond (+ float64 rounding of the small offsets)
+    assert max(abs(int(o) - e) for o, e in zip(odd, exact)) <= 0.5 + 1e-6
+
+
+@pytest.mark.parametrize('frame', ['', 'rb1', 'spindle2/rb2', 'x' * 37])
+def test_raw_imu_bytes_are_what_rclpy_would_send(frame):
+    enc = ImuEncoder(frame)
+    assert enc.raw  # the numpy layout matched rclpy's CDR
+    ns = np.array([0, 625000, 10 ** 12 + 999999999])
+    ax, ay = np.array([1.5, -2e3, 7.0]), np.array([0.0, 3.25, -1e-9])
+    for data, t, x, y in zip(enc.encode(ns, ax, ay), ns, ax, ay):
+        msg = deserialize_message(data, Imu)
+        assert msg.header.frame_id == frame
+        assert msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec \
+            == t
+        assert (msg.linear_acceleration.x, msg.linear_acceleration.y,
+                msg.linear_acceleration.z) == (x, y, 0.0)
+        assert msg.orientation_covariance[0] == -1.0
+        assert msg.angular_velocity_covariance[0] == -1.0
+        assert list(msg.linear_acceleration_covariance) == [0.0] * 9
+
+
+def test_vibration_cloud_round_trip(blocks):
+    config, (block, _, _) = blocks
+    enc = BlockEncoder(config, 'p/')
+    msg = deserialize_message(serialize_message(enc.vibration(block)),
+                              PointCloud2)
+    assert (msg.height, msg.width, msg.is_dense, msg.is_bigendian) == \
+        (1, len(block), True, False)
+    assert msg.header.frame_id == 'p/spindle'
+    t0 = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+    assert t0 == pytest.approx(block.t0, abs=1e-9)  # rounded to 1 ns
+    pts = decode_cloud(msg)
+    assert pts.dtype.names == ('t', 'rb1_x', 'rb1_y', 'rb2_x', 'rb2_y')
+    np.testing.assert_array_equal(pts['t'], np.arange(len(block)) / 25600)
+    for sensor, (cx, cy) in SENSORS.items():
+        # float32 on the wire: exact to float32 rounding
+        np.testing.assert_array_equal(pts[f'{sensor}_x'],
+                                      block[cx].astype(np.float32))
+        np.testing.assert_array_equal(pts[f'{sensor}_y'],
+                                      block[cy].astype(np.float32))
+
+
+def test_truth_cloud_has_every_signal(blocks):
+    config, (block, _, _) = blocks
+    pts = decode_cloud(BlockEncoder(config).truth(block))
+    assert set(pts.dtype.names) == {'t', *CHANNELS}
+    for name in CHANNELS:
+        if name in ('motor_angle', 'spindle_angle'):
+            np.testing.assert_array_equal(pts[name], block[name])  # float64
+        else:
+            np.testing.assert_array_equal(pts[name],
+                                          block[name].astype(np.float32))
+
+
+def test_imu_stream_is_continuous_across_blocks(blocks):
+    config, bl = blocks
+    enc = BlockEncoder(config)
+    stamps = {s: [] for s in SENSORS}
+    for block in bl:
+        for sensor, msgs in enc.accel(block).items():
+            stamps[sensor] += [deserialize_message(m, Imu).header.stamp
+                               for m in msgs]
+    for sensor, st in stamps.items():
+        ns = np.array([s.sec * 10 ** 9 + s.nanosec for s in st])
+        # on the 1/1600 s grid, none missing or repeated at block edges
+        np.testing.assert_array_equal(np.diff(ns), 625000)
+    with pytest.raises(ValueError):
+        enc.accel(bl[0])  # not the next block: refused, not silently mixed
+
+
+def test_encode_gives_every_block_topic(blocks):
+    config, (block, _, _) = blocks
+    out = BlockEncoder(config).encode(block)
+    assert set(out) == {'vibration', 'truth', 'joint_states', 'mesh_force',
+                        'accel/rb1', 'accel/rb2'}
+    js = out['joint_states']
+    assert js.name == ['motor', 'spindle']
+    assert js.velocity[0] == block['motor_speed'][-1]
+    assert out['mesh_force'].wrench.force.x == pytest.approx(
+        float(np.mean(block['mesh_force'])), rel=1e-12)
