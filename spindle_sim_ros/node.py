@@ -25,10 +25,10 @@ node start); every header stamp is that simulated time, never the wall
 clock, so blocks are contiguous whatever the wall clock does. Blocks are
 paced against a steady wall clock: the block ending at sample ``i`` is due
 at ``anchor + i / (daq_rate_hz * real_time_factor)``. A tick runs every
-block that is due; a block computed more than one block period (at least
-20 ms) after its due time is an overrun, counted in ``diagnostics``. The
-node then runs the late blocks back to back until it has caught up: it
-never drops or repeats samples.
+block that is due; a block later than its tick's normal batch allows by
+more than one block period (at least 20 ms) is an overrun, counted in
+``diagnostics``. The node then runs the late blocks back to back until it
+has caught up: it never drops or repeats samples.
 """
 
 import gc
