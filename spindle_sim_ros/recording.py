@@ -128,8 +128,8 @@ class BagRecorder:
     config : SpindleConfig
         Model configuration (rates; stored in the bag's custom_data).
     block_size : int
-        Samples per block (the node's ``block_size``), for the Imu QoS
-        depth the node offers.
+        Samples per block (the node's ``block_size``), for the QoS depths
+        the node offers.
     frame_prefix, hardware_id : str
         The node's parameters of the same names.
     publish_clock : bool
@@ -177,12 +177,20 @@ class BagRecorder:
             self.writer.set_custom_data(key, value)
         self.writer.open()
         self._open = True
-        imu_depth = max(100, 8 * int(math.ceil(
-            block_size * config.sensor.imu_rate_hz / self.rate)))
+        # the node's writer history: HISTORY_SECONDS of simulated time
+        from .node import HISTORY_SECONDS
+        blocks = max(10, int(math.ceil(HISTORY_SECONDS * self.rate
+                                       / block_size)))
+        imu = max(100, int(math.ceil(HISTORY_SECONDS
+                                     * config.sensor.imu_rate_hz)))
         self.connections = {}
         for topic, msgtype in TOPIC_TYPES.items():
-            qos = _qos(1, True) if topic == 'fault_labels' else \
-                _qos(imu_depth if topic.startswith('accel/') else 10)
+            if topic == 'fault_labels':
+                qos = _qos(1, True)
+            elif topic == 'diagnostics':
+                qos = _qos(10)
+            else:
+                qos = _qos(imu if topic.startswith('accel/') else blocks)
             self.connections[topic] = self.writer.add_connection(
                 resolve(namespace, topic), msgtype, typestore=typestore,
                 offered_qos_profiles=[qos])
@@ -286,6 +294,7 @@ class BagRecorder:
             'real_time_factor': achieved_rtf,
             'achieved_real_time_factor': achieved_rtf,
             'overruns': 0,
+            'max_lateness_ms': 0.0,
             'rejected_commands': 0,
             'rejected_parameters': 0,
             'numerical_errors': 0,

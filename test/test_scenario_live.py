@@ -18,7 +18,8 @@ One scenario, two runs: ``batch --scenario --out`` and the live node.
 The node (real rclpy, Fast DDS on loopback) plays the scenario file named
 by its ``scenario`` parameter at a high ``real_time_factor``; a subscriber
 collects its ``vibration`` and ``truth`` messages. They must equal the
-bag's messages bit for bit: same stamps, same point bytes. The model has
+bag's messages bit for bit: same stamps, same point bytes; and the bag
+must offer the QoS profiles the node's publishers offer. The model has
 no random input, and both runs make the same ``model.advance`` calls
 (:meth:`ScenarioRunner.advance`, blocks of ``block_size`` split at the
 event samples), so no tolerance is needed.
@@ -28,6 +29,7 @@ from pathlib import Path
 import time
 
 import pytest
+import yaml
 
 from spindle_sim_ros.node_params import NODE_DEFAULTS
 
@@ -76,24 +78,31 @@ def _live_messages(scenario_path, topics, count, timeout=60.0):
     context = rclpy.Context()
     rclpy.init(context=context)
     got = {t: [] for t in topics}
+    qos = {}
     nodes = []
     try:
         probe = Node('scenario_probe', context=context)
         nodes.append(probe)
-        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         for topic in topics:
             probe.create_subscription(
                 PointCloud2, topic,
                 lambda m, t=topic: got[t].append(
                     (_stamp_ns(m), m.width,
                      [(f.name, f.offset, f.datatype) for f in m.fields],
-                     bytes(m.data))), qos)
+                     bytes(m.data))), deep)
         sim = SpindleSimNode(context=context, parameter_overrides=[
             Parameter('scenario', value=str(scenario_path)),
             Parameter('real_time_factor', value=20.0),
             Parameter('block_size', value=BLOCK),
             Parameter('status_period', value=0.0)])
         nodes.append(sim)
+        pubs = dict(sim.pubs, diagnostics=sim.diag_pub,
+                    fault_labels=sim.fault_pub)
+        for name, pub in pubs.items():
+            p = pub.qos_profile
+            qos[name] = (p.depth, p.reliability.name.lower(),
+                         p.durability.name.lower())
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(probe)
         # the node publishes from its first tick on (volatile QoS): let
@@ -111,7 +120,7 @@ def _live_messages(scenario_path, topics, count, timeout=60.0):
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
-    return got
+    return got, qos
 
 
 def test_live_node_and_batch_give_the_same_samples(tmp_path, capsys):
@@ -125,7 +134,15 @@ def test_live_node_and_batch_give_the_same_samples(tmp_path, capsys):
                        '--set', f'block_size={BLOCK}']) == 0
     capsys.readouterr()
     topics = ('vibration', 'truth')
-    live = _live_messages(path, topics, BLOCKS)
+    live, live_qos = _live_messages(path, topics, BLOCKS)
+    # the bag offers the QoS the node's publishers offer
+    with open(bag / 'metadata.yaml') as f:
+        meta = yaml.safe_load(f)['rosbag2_bagfile_information']
+    for entry in meta['topics_with_message_count']:
+        name = entry['topic_metadata']['name'].lstrip('/')
+        offered = entry['topic_metadata']['offered_qos_profiles'][0]
+        assert (offered['depth'], offered['reliability'],
+                offered['durability']) == live_qos[name], name
     for topic in topics:
         recorded = _bag_messages(bag, '/' + topic)
         assert len(recorded) == BLOCKS
