@@ -29,9 +29,8 @@ from pathlib import Path
 import time
 
 import pytest
-import yaml
-
 from spindle_sim_ros.node_params import NODE_DEFAULTS
+import yaml
 
 RATE = 25600.0
 BLOCK = 1024
