@@ -84,7 +84,9 @@ def run(load_seconds=20.0, processes=None, nice=10, catch_up_bound=30.0,
         Longest wait for the catch-up after the load, s.
     max_lag : float, optional
         When given, phase 4 sets the node's ``max_lag`` to it and loads the
-        machine again for ``resync_load_seconds`` (default
+        machine again.
+    resync_load_seconds : float, optional
+        Duration of the busy loops of phase 4, s (default
         ``load_seconds``).
     env, exe, ros_args, log
         As for :func:`soak.run`.
