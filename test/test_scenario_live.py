@@ -149,3 +149,24 @@ def test_live_node_and_batch_give_the_same_samples(tmp_path, capsys):
             assert have[0] == want[0], f'{topic} block {k}: stamp'
             assert have[1:3] == want[1:3], f'{topic} block {k}: layout'
             assert have[3] == want[3], f'{topic} block {k}: samples differ'
+
+
+def test_node_refuses_a_bad_scenario_in_one_line(tmp_path):
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from spindle_sim_ros.node import SpindleSimNode, StartupError
+    if 'scenario' not in NODE_DEFAULTS:
+        pytest.xfail('the node has no scenario parameter yet')
+    path = tmp_path / 'bad.yaml'
+    path.write_text('events:\n  - {t: 0.1, set: {gear.z1: 30}}\n')
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        with pytest.raises(StartupError) as info:
+            SpindleSimNode(context=context, parameter_overrides=[
+                Parameter('scenario', value=str(path))])
+    finally:
+        rclpy.try_shutdown(context=context)
+    text = str(info.value)
+    assert '\n' not in text and 'event 1' in text and 'gear.z1' in text
