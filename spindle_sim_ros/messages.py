@@ -36,7 +36,7 @@ Conventions:
 
 import array
 from fractions import Fraction
-from typing import Dict, List, Sequence, Tuple, Union
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -354,8 +354,17 @@ class BlockEncoder:
 
     """
 
-    def __init__(self, config: SpindleConfig, frame_prefix: str = ''):
+    def __init__(self, config: SpindleConfig, frame_prefix: str = '',
+                 sensors: bool = True):
         self.rate = config.sensor.daq_rate_hz
+        # accelerometer readings (accel.*) and the tachometer for
+        # vibration and accel/<sensor>; truth keeps the model's values.
+        # Imported here: fault_topics builds on this module.
+        self.sensors = None
+        if sensors:
+            from .fault_topics import SensorStage
+            self.sensors = SensorStage(config)
+        self._sensor_config = config
         self.imu_rate = config.sensor.imu_rate_hz
         self.frame_spindle = frame_prefix + 'spindle'
         self.frame_mesh = frame_prefix + 'mesh_line_of_action'
@@ -371,6 +380,11 @@ class BlockEncoder:
         self.vibration_layout = CloudLayout(
             [('t', np.float64)] + [(f'{s}_{axis}', np.float32)
                                    for s in SENSORS for axis in 'xy'])
+        # with the once-per-revolution tachometer pulse (1 high, 0 low)
+        self.vibration_tacho_layout = CloudLayout(
+            [('t', np.float64)] + [(f'{s}_{axis}', np.float32)
+                                   for s in SENSORS for axis in 'xy']
+            + [('tacho', np.float32)])
         # truth: float64 columns first, so a block packs as two slabs
         self._truth64 = [CHANNELS.index(c) for c in CHANNELS
                          if c in TRUTH_FLOAT64]
@@ -404,12 +418,24 @@ class BlockEncoder:
         return np.hstack([np.ascontiguousarray(a).view(np.uint8).reshape(n, -1)
                           for a in slabs]).tobytes()
 
-    def vibration(self, block: Block) -> PointCloud2:
-        """Return every accelerometer sample of the block (one point each)."""
+    def vibration(self, block: Block, tacho: Optional[np.ndarray] = None
+                  ) -> PointCloud2:
+        """
+        Return every accelerometer sample of the block (one point each).
+
+        With ``tacho`` (the pulse at every sample) the cloud has a
+        ``tacho`` field (float32) after the accelerometers.
+        """
         n = len(block)
+        cols = self._vib_cols
+        if tacho is None:
+            layout, accel = self.vibration_layout, block.data[:, cols]
+        else:
+            layout = self.vibration_tacho_layout
+            accel = np.column_stack((block.data[:, cols], tacho))
         data = self._slabs(n, [self._offsets(n)[:, None],
-                               block.data[:, self._vib_cols].astype('<f4')])
-        return self.vibration_layout.message(
+                               accel.astype('<f4')])
+        return layout.message(
             self.header(block.start_index, self.frame_spindle), data, n)
 
     def truth(self, block: Block) -> PointCloud2:
@@ -461,17 +487,41 @@ class BlockEncoder:
         msg.wrench.force.x = float(np.mean(block['mesh_force']))
         return msg
 
-    def encode(self, block: Block) -> Dict[str, Union[object, List[Message]]]:
+    def encode(self, block: Block, config: Optional[SpindleConfig] = None
+               ) -> Dict[str, Union[object, List[Message]]]:
         """
         Return every message of one block by relative topic name.
 
         ``accel/<sensor>`` map to lists (one message per Imu sample, as
         bytes or Imu), the other topics to one message each.
+
+        With the sensor stage (the default), ``vibration`` and
+        ``accel/<sensor>`` carry the accelerometer readings
+        (``fault_topics.SensorStage``: mounting, axes, sensitivity, noise,
+        bias, range) and ``vibration`` the ``tacho`` field, while
+        ``truth``, ``joint_states`` and ``mesh_force`` carry the model's
+        values.
+
+        Parameters
+        ----------
+        block : Block
+            The next block of the model.
+        config : SpindleConfig, optional
+            The configuration in force, when it may have changed at run
+            time (``accel.*`` apply from this block); default: unchanged.
+
         """
-        out = {'vibration': self.vibration(block),
+        measured, tacho = block, None
+        if self.sensors is not None:
+            if config is not None and config is not self._sensor_config:
+                self._sensor_config = config
+                self.sensors.configure(config)
+            measured = self.sensors.apply(block)
+            tacho = self.sensors.tacho(block)
+        out = {'vibration': self.vibration(measured, tacho),
                'truth': self.truth(block),
                'joint_states': self.joint_states(block),
                'mesh_force': self.mesh_force(block)}
-        for sensor, msgs in self.accel(block).items():
+        for sensor, msgs in self.accel(measured).items():
             out[f'accel/{sensor}'] = msgs
         return out

@@ -40,6 +40,7 @@ from typing import Any, Dict, List, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Wrench, WrenchStamped
+import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, \
     ParameterDescriptor, ParameterType, SetParametersResult
 import rclpy
@@ -55,6 +56,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from . import messages
+from .fault_topics import current_labels, label_array, LabelTracker
 from .model import Commands, NumericalError, ParameterError, \
     SpindleConfig, SpindleModel
 from .model.config_io import read_parameter_file
@@ -159,6 +161,7 @@ class SpindleSimNode(Node):
             raise StartupError(str(err)) from None
         self.encoder = messages.BlockEncoder(self.config,
                                              self.params.frame_prefix)
+        self._labels = LabelTracker()
         self.scenario = self._load_scenario()
         if self.scenario is not None:
             # the scenario's events drive the run from t = 0, as in batch
@@ -324,9 +327,7 @@ class SpindleSimNode(Node):
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.fault_pub = self.create_publisher(DiagnosticArray,
                                                'fault_labels', latched)
-        # no fault model yet: one status per active fault means none
-        self.fault_pub.publish(messages.diagnostic_array(
-            messages.index_to_time(0, self.config.sensor.daq_rate_hz), []))
+        self._publish_labels(0, 0.0)
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', _qos(10)) \
             if self.params.publish_clock else None
         self.create_subscription(Wrench, 'cmd/cutting', self._on_cutting,
@@ -487,11 +488,15 @@ class SpindleSimNode(Node):
         self.blocks += 1
         self._last_block = block
         self._classify(block)
+
         if self.clock_pub is not None:
             last = block.start_index + len(block) - 1
             self.clock_pub.publish(ClockMsg(clock=messages.index_to_time(
                 last, block.rate)))
-        for topic, msg in self.encoder.encode(block).items():
+        # the model's config: runtime accel.* changes (parameter sets,
+        # scenario events) reach the sensor stage from this block
+        msgs = self.encoder.encode(block, self.model.config)
+        for topic, msg in msgs.items():
             if isinstance(msg, list):
                 publish = self._raw_publish.get(topic)
                 if publish is not None and msg and isinstance(msg[0], bytes):
@@ -502,6 +507,19 @@ class SpindleSimNode(Node):
                         self.pubs[topic].publish(m)
             else:
                 self.pubs[topic].publish(msg)
+        # the block-mean speed: label frequencies follow the speed, not its
+        # mesh-frequency ripple (which would republish every block)
+        self._publish_labels(block.start_index + len(block) - 1,
+                             float(np.mean(block['motor_speed'])))
+
+    def _publish_labels(self, index: int, motor_speed: float) -> None:
+        # fault_labels: at t = 0, then whenever the active faults change
+        rate = self.config.sensor.daq_rate_hz
+        labels = current_labels(self.model.config, index / rate, motor_speed)
+        if self._labels.changed(labels):
+            self.fault_pub.publish(label_array(
+                labels, messages.index_to_time(index, rate),
+                self.params.hardware_id))
 
     def _classify(self, block) -> None:
         speed = block['motor_speed']

@@ -285,8 +285,8 @@ def test_parameter_descriptors(live):
 def test_vibration_blocks_are_contiguous_at_the_daq_rate(live):
     blocks = live['msgs']['vibration']
     names = [f.name for f in blocks[0].fields]
-    assert names == ['t', 'rb1_x', 'rb1_y', 'rb2_x', 'rb2_y']
-    assert [f.datatype for f in blocks[0].fields] == [8, 7, 7, 7, 7]
+    assert names == ['t', 'rb1_x', 'rb1_y', 'rb2_x', 'rb2_y', 'tacho']
+    assert [f.datatype for f in blocks[0].fields] == [8, 7, 7, 7, 7, 7]
     starts = [stamp_ns(b.header.stamp) for b in blocks]
     widths = [b.width for b in blocks]
     for k in range(1, len(blocks)):
@@ -529,9 +529,15 @@ def test_two_spindles_in_namespaces(sim_exe, tmp_path):
                    for m in probe_b.msgs['vibration'])
         # /clock (absolute) from b only, carrying simulated time: the time
         # of the last sample of each block, increasing
-        pubs = probe_b.node.get_publishers_info_by_topic('/clock')
-        assert [(p.node_name, p.node_namespace) for p in pubs] == \
-            [('spindle_sim', '/spindle_b')]
+
+        def clock_publishers():
+            # node names reach the graph a little after the endpoints
+            return [(p.node_name, p.node_namespace) for p in
+                    probe_b.node.get_publishers_info_by_topic('/clock')]
+        probe_b.spin_until(lambda: '_NODE_NAME_UNKNOWN_' not in str(
+            clock_publishers()), 10.0, 'the /clock publisher name')
+        assert clock_publishers() == [('spindle_sim', '/spindle_b')]
+        probe_b.spin_until(lambda: len(clock) > 10, 10.0, '/clock messages')
         ticks = np.array([stamp_ns(c.clock) for c in clock])
         assert len(ticks) > 10 and np.all(np.diff(ticks) > 0)
         ends = {stamp_ns(m.header.stamp) + round((m.width - 1) * 1e9 / RATE)

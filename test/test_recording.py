@@ -102,9 +102,10 @@ def test_bag_with_rosbags_anyreader(recorded):
             assert log_time == _stamp_ns(msg)
             assert _stamp_ns(msg) >= expected_ns
             names = [f.name for f in msg.fields]
-            assert names == ['t', 'rb1_x', 'rb1_y', 'rb2_x', 'rb2_y']
+            assert names == ['t', 'rb1_x', 'rb1_y', 'rb2_x', 'rb2_y',
+                             'tacho']
             points = np.frombuffer(msg.data.tobytes(), dtype=np.dtype(
-                {'names': names, 'formats': ['<f8'] + ['<f4'] * 4,
+                {'names': names, 'formats': ['<f8'] + ['<f4'] * 5,
                  'offsets': [f.offset for f in msg.fields],
                  'itemsize': msg.point_step}))
             assert len(points) == msg.width
