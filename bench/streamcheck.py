@@ -38,6 +38,7 @@ The module is imported by ``bench/*.py`` (which run with ``bench/`` on
 streamcheck``; ``conftest.py`` puts the repository root on ``sys.path``).
 """
 
+import gc
 import math
 import os
 import signal
@@ -316,6 +317,10 @@ class StreamChecker:
         from geometry_msgs.msg import WrenchStamped
         from sensor_msgs.msg import Imu, JointState, PointCloud2
         from rclpy.serialization import deserialize_message
+        # a full collection over a big heap (a hypothesis run in the same
+        # process) pauses for long enough to let DDS writer histories
+        # overflow during a catch-up burst: keep what exists out of it
+        gc.freeze()
         self._rclpy = rclpy
         self._decode_cloud = decode_cloud
         self._deserialize = deserialize_message
