@@ -239,7 +239,9 @@ class BagRecorder:
             Simulated seconds per wall second so far (diagnostics).
 
         """
-        msgs = self.encoder.encode(block)
+        # the configuration in force: the encoder's sensor stage (readings
+        # on vibration and accel/<sensor>, tacho) follows accel.* changes
+        msgs = self.encoder.encode(block, model.config)
         ns = self._messages.sample_times_ns
         t0 = int(ns(block.start_index, self.rate)[0])
         for topic, msg in msgs.items():

@@ -22,7 +22,8 @@ bag's messages bit for bit: same stamps, same point bytes; and the bag
 must offer the QoS profiles the node's publishers offer. The model has
 no random input, and both runs make the same ``model.advance`` calls
 (:meth:`ScenarioRunner.advance`, blocks of ``block_size`` split at the
-event samples), so no tolerance is needed.
+event samples), so no tolerance is needed; the sensor noise (switched on
+by an event) comes from the same seeded generator in both.
 """
 
 from pathlib import Path
@@ -43,6 +44,7 @@ events:
   - {{t: 0.1301, set: {{cutting.kt: 1000.0}}}}
   - {{t: 0.17, load_torque: 4.0}}
   - {{t: 0.2, supply_frequency: 45.0}}
+  - {{t: 0.21, set: {{accel.rb1_noise_density: 0.01, accel.rb2_bias: 0.5}}}}
   - {{t: 0.25, stop: true}}
 """
 
