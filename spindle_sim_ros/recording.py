@@ -246,8 +246,9 @@ class BagRecorder:
         t0 = int(ns(block.start_index, self.rate)[0])
         for topic, msg in msgs.items():
             if isinstance(msg, list):
+                # the encoder gives all bytes (checked CDR) or all objects
                 if msg and self._bulk is not None and \
-                        all(isinstance(m, bytes) for m in msg):
+                        isinstance(msg[0], bytes):
                     self._bulk.write(self.connections[topic], msg)
                     self.counts[topic] = self.counts.get(topic, 0) + len(msg)
                     continue
@@ -430,13 +431,14 @@ class _BulkMcap:
 
     def write(self, connection, payloads) -> None:
         """Write serialized Imu messages, log time = their header stamp."""
-        size = len(payloads[0])
-        if any(len(p) != size for p in payloads):
+        size, n = len(payloads[0]), len(payloads)
+        joined = b''.join(payloads)
+        # one frame_id per stream: every message has the template's size
+        if len(joined) != n * size:
             for p in payloads:
                 self.writer.write(connection, _imu_stamp(p), p)
             return
-        n = len(payloads)
-        body = np.frombuffer(b''.join(payloads), np.uint8).reshape(n, size)
+        body = np.frombuffer(joined, np.uint8).reshape(n, size)
         # header.stamp: sec, nanosec after the 4-byte CDR encapsulation
         stamp = body[:, 4:12].copy().view('<u4')
         times = stamp[:, 0].astype(np.int64) * 10 ** 9 + stamp[:, 1]
