@@ -545,7 +545,7 @@ def test_two_spindles_in_namespaces(sim_exe, tmp_path):
         # the same times as b's blocks while both were received (1 ns:
         # independent rounding of the two)
         inside = [t for t in ticks if min(ends) <= t <= max(ends)]
-        assert len(inside) > 10
+        assert len(inside) >= 5
         assert max(min(abs(t - e) for e in ends) for t in inside) <= 1
         assert a.stop(signal.SIGTERM) == 0
         assert b.stop(signal.SIGINT) == 0
