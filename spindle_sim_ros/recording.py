@@ -199,6 +199,8 @@ class BagRecorder:
                 '/clock', CLOCK_TYPE, typestore=typestore,
                 offered_qos_profiles=[_qos(10)])
         self._bulk = _BulkMcap.attach(self.writer)
+        self._clouds = {'vibration': _CloudCdr(serialize_message),
+                        'truth': _CloudCdr(serialize_message)}
         # fault labels: at t = 0, then whenever they change (fault_topics'
         # tracker), evaluated at each block's last sample
         from .fault_topics import current_labels, label_array, LabelTracker
@@ -257,6 +259,8 @@ class BagRecorder:
             elif topic == 'joint_states':
                 last = block.start_index + len(block) - 1
                 self._write(topic, int(ns(last, self.rate)[0]), msg)
+            elif topic in self._clouds:
+                self._write(topic, t0, self._clouds[topic].serialize(msg))
             else:
                 self._write(topic, t0, msg)
         self._blocks += 1
@@ -334,6 +338,112 @@ class BagRecorder:
     def size_bytes(self) -> int:
         """Return the bag's size on disk, bytes."""
         return directory_size(self.path)
+
+
+#: encapsulation header of XCDR1 little-endian (what rclpy writes)
+_CDR_LE = b'\x00\x01\x00\x00'
+
+
+class _CloudCdr:
+    """
+    Serialize the PointCloud2 of one stream (CDR), checked against rclpy.
+
+    A stream's clouds differ only in stamp, width and data, so everything
+    else is packed once. rclpy's serializer converts the 90 kB ``truth``
+    data of every block element by element and was a quarter of a batch
+    run's CPU time; here the data is one bytes copy. The first cloud is
+    serialized both ways and the result kept only if rclpy deserializes
+    it to an equal message; otherwise (another rclpy or message layout)
+    every cloud goes through rclpy. The alignment padding is zeros (rclpy
+    leaves it uninitialised).
+
+    Parameters
+    ----------
+    serialize : callable
+        rclpy's ``serialize_message``, for the check and the fallback.
+
+    """
+
+    def __init__(self, serialize):
+        self._rclpy = serialize
+        self._key = None
+        self._ok = None
+
+    def serialize(self, msg) -> bytes:
+        """Return the CDR bytes of ``msg`` (a PointCloud2)."""
+        key = (msg.header.frame_id, msg.height,
+               tuple((f.name, f.offset, f.datatype, f.count)
+                     for f in msg.fields),
+               msg.is_bigendian, msg.point_step, msg.is_dense)
+        if self._ok is False:
+            return self._rclpy(msg)
+        if key != self._key:
+            self._key, self._parts = key, self._layout(msg)
+            self._ok = None
+        head, middle, tail = self._parts
+        data = memoryview(msg.data).cast('B')
+        stamp = struct.pack('<iI', msg.header.stamp.sec,
+                            msg.header.stamp.nanosec)
+        out = b''.join((
+            _CDR_LE, stamp, head, struct.pack('<I', msg.width), middle,
+            struct.pack('<II', msg.row_step, len(data)), data, tail))
+        if self._ok is None:
+            self._ok = self._check(msg, out)
+            if not self._ok:
+                return self._rclpy(msg)
+        return out
+
+    @staticmethod
+    def _layout(msg):
+        """Return the constant parts around stamp, width and the data."""
+        buf = bytearray(_CDR_LE)
+
+        def align(n):
+            # alignment is relative to the payload (after the 4 bytes)
+            buf.extend(b'\x00' * (-(len(buf) - 4) % n))
+
+        def string(text):
+            raw = text.encode() + b'\x00'
+            align(4)
+            buf.extend(struct.pack('<I', len(raw)) + raw)
+
+        buf.extend(b'\x00' * 8)  # stamp, filled per message
+        string(msg.header.frame_id)
+        align(4)
+        buf.extend(struct.pack('<I', msg.height))
+        head = bytes(buf[12:])
+        buf.extend(b'\x00' * 4)  # width
+        mark = len(buf)
+        buf.extend(struct.pack('<I', len(msg.fields)))
+        for f in msg.fields:
+            string(f.name)
+            align(4)
+            buf.extend(struct.pack('<I', f.offset))
+            buf.extend(struct.pack('<B', f.datatype))
+            align(4)
+            buf.extend(struct.pack('<I', f.count))
+        buf.extend(struct.pack('<?', msg.is_bigendian))
+        align(4)
+        buf.extend(struct.pack('<I', msg.point_step))
+        middle = bytes(buf[mark:])
+        # row_step and the data length follow (aligned: the buffer is at
+        # a multiple of 4 here), then the data and is_dense
+        tail = struct.pack('<?', msg.is_dense)
+        return head, middle, tail
+
+    def _check(self, msg, out: bytes) -> bool:
+        from rclpy.serialization import deserialize_message
+        try:
+            back = deserialize_message(out, type(msg))
+        except Exception:  # noqa: B902 - any failure means: use rclpy
+            return False
+        return (back.header == msg.header and back.height == msg.height
+                and back.width == msg.width and back.fields == msg.fields
+                and back.is_bigendian == msg.is_bigendian
+                and back.point_step == msg.point_step
+                and back.row_step == msg.row_step
+                and back.is_dense == msg.is_dense
+                and bytes(back.data) == bytes(msg.data))
 
 
 class _BulkMcap:

@@ -188,18 +188,22 @@ def test_bag_metadata(recorded):
     assert 'events' in meta['custom_data']['spindle_sim_ros.scenario']
 
 
-def test_bulk_writer_equals_rosbags_write(tmp_path, monkeypatch):
+def test_fast_paths_equal_rosbags_write_and_rclpy(tmp_path, monkeypatch):
     """
-    The recorder's numpy fast path writes what rosbags' write would.
+    The recorder's fast paths write what rosbags' write and rclpy would.
 
+    Two recordings of the same run: one with the fast paths (Imu records
+    packed with numpy, PointCloud2 serialized by ``_CloudCdr``), one with
+    ``Writer.write`` and rclpy's ``serialize_message`` for everything.
     Compared record by record through the mcap reader's index (chunk
     boundaries may differ: the fast path closes a chunk after a whole
-    block of Imu messages). The Imu payloads are compared byte for byte;
-    the other messages by stamp only, since rclpy's serializer leaves its
-    CDR alignment padding uninitialised (the values are equal, a few
-    padding bytes are not).
+    block of Imu messages): Imu payloads byte for byte, clouds as the
+    messages rclpy deserializes (rclpy leaves the CDR alignment padding
+    uninitialised, so those few bytes differ), the rest by length.
     """
     from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import PointCloud2
 
     from spindle_sim_ros import recording
     from spindle_sim_ros.cli.batch import run_batch
@@ -209,26 +213,37 @@ def test_bulk_writer_equals_rosbags_write(tmp_path, monkeypatch):
         model = SpindleModel()
         rec = recording.BagRecorder(str(tmp_path / name), model.config)
         with rec:
+            # 0.3 s: the last block is shorter (a different cloud width)
             run_batch(model, 0.3, block_size=1024, progress=False,
                       sink=rec.write_block, keep=False)
         out = []
         with open(tmp_path / name / f'{name}.mcap', 'rb') as f:
             reader = make_reader(f)
             for _, channel, message in reader.iter_messages():
-                imu = channel.topic.startswith('/accel/')
-                out.append((channel.topic, message.log_time,
-                            message.publish_time, message.sequence,
-                            message.data if imu else len(message.data)))
+                topic = channel.topic
+                if topic.startswith('/accel/'):
+                    payload = message.data
+                elif topic in ('/vibration', '/truth'):
+                    payload = deserialize_message(message.data, PointCloud2)
+                else:
+                    payload = len(message.data)
+                out.append((topic, message.log_time, message.publish_time,
+                            message.sequence, payload))
         return rec, out
 
     fast, fast_msgs = record('fast')
-    assert fast._bulk is not None  # the fast path was taken
+    assert fast._bulk is not None  # the fast paths were taken
+    assert all(c._ok for c in fast._clouds.values())
     monkeypatch.setattr(recording._BulkMcap, 'attach',
                         classmethod(lambda cls, writer: None))
+    monkeypatch.setattr(recording._CloudCdr, 'serialize',
+                        lambda self, msg: self._rclpy(msg))
     plain, plain_msgs = record('plain')
     assert plain._bulk is None
     assert fast.counts == plain.counts
-    assert fast_msgs == plain_msgs
+    assert len(fast_msgs) == len(plain_msgs)
+    for a, b in zip(fast_msgs, plain_msgs):
+        assert a == b, a[:2]
 
 
 def test_fault_labels_follow_a_fault_scenario(tmp_path):
