@@ -18,9 +18,10 @@ rosbag2 (MCAP) recordings of model runs, and reading them back.
 :class:`BagRecorder` writes what the ``sim`` node would publish for the same
 blocks: the messages come from the node's own
 :class:`~spindle_sim_ros.messages.BlockEncoder` and are serialized by
-rclpy's serializer (the Imu stream by the encoder's checked numpy
-serializer), so topic names, types, field layouts and header stamps are
-the node's. The log time of every message is its header stamp (simulated
+rclpy's serializer, except the two hot streams, each with a packer that
+is checked against rclpy at start (the Imu stream by the encoder's numpy
+serializer, the PointCloud2 clouds by :class:`_CloudCdr`), so topic names,
+types, field layouts and header stamps are the node's. The log time of every message is its header stamp (simulated
 time), so a bag starts at t = 0 and its time axis is the simulation's.
 
 Topics the node publishes on a wall-clock timer are written on the
