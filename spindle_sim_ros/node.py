@@ -116,6 +116,8 @@ def descriptor(info: FieldInfo, read_only_reason: str) -> ParameterDescriptor:
         text += f'; range {info.range_text()}'
         if info.lo_open:
             text += ' (lower bound excluded)'
+    elif getattr(info, 'choices', ()):
+        text += f'; {info.range_text()}'
     kinds = {bool: ParameterType.PARAMETER_BOOL,
              int: ParameterType.PARAMETER_INTEGER,
              float: ParameterType.PARAMETER_DOUBLE,
