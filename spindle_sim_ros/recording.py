@@ -21,8 +21,9 @@ blocks: the messages come from the node's own
 rclpy's serializer, except the two hot streams, each with a packer that
 is checked against rclpy at start (the Imu stream by the encoder's numpy
 serializer, the PointCloud2 clouds by :class:`_CloudCdr`), so topic names,
-types, field layouts and header stamps are the node's. The log time of every message is its header stamp (simulated
-time), so a bag starts at t = 0 and its time axis is the simulation's.
+types, field layouts and header stamps are the node's. The log time of
+every message is its header stamp (simulated time), so a bag starts at
+t = 0 and its time axis is the simulation's.
 
 Topics the node publishes on a wall-clock timer are written on the
 simulated clock instead: ``diagnostics`` once per simulated second (same
