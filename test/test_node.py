@@ -25,6 +25,7 @@ time (rates are what it checks); content checks run faster than real time.
 
 import math
 import os
+import re
 import signal
 import subprocess
 import time
@@ -312,9 +313,12 @@ def test_vibration_blocks_are_contiguous_at_the_daq_rate(live):
              for chunk in np.array_split(np.arange(len(recv)), 4)]
     slope = np.polyfit(recv[picks], total[picks], 1)[0]
     assert slope == pytest.approx(RATE, rel=5e-3)
-    # the node's own measure, once it has run a while
-    assert 'real-time factor 1.0' in live['log'] or \
-        'real-time factor 0.99' in live['log']
+    # the node's own measure in its status lines (the first one includes
+    # the start-up): median within 2 %, one status period being ~25 blocks
+    achieved = [float(m) for m in re.findall(
+        r'real-time factor ([0-9.]+) \(requested', live['log'])]
+    assert len(achieved) >= 3
+    assert float(np.median(achieved[1:])) == pytest.approx(1.0, rel=0.02)
 
 
 def test_accel_streams_at_the_imu_rate_without_loss(live):
