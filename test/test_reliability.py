@@ -28,9 +28,10 @@ import itertools
 import json
 import math
 import signal
+import subprocess
 import time
 
-from bench import soak, streamcheck
+from bench import overload, soak, streamcheck
 from conftest import installed_env
 from geometry_msgs.msg import Wrench
 from hypothesis import given, HealthCheck, settings
@@ -467,13 +468,18 @@ def test_hostile_commands_and_parameters(sim_exe, tmp_path):
         # the rejections were counted (diagnostics come once a second)
         def counted():
             return _diag(checker, 'rejected_commands') == \
-                hostile.rejected_commands
+                hostile.rejected_commands and \
+                _diag(checker, 'rejected_parameters') == \
+                hostile.rejected_parameters
         checker.spin(10.0, until=counted)
         values = checker.last_diagnostics()
         assert _diag(checker, 'rejected_commands') == \
             hostile.rejected_commands, values
-        # every refused parameter set answered successful=False with a
-        # reason (checked per call in Hostile.set_param)
+        # every refused set: by rclpy (type, range, read-only, unknown) or
+        # by the node (model checks); each also answered with a reason
+        if 'max_lag' in node_fields():  # the node counting every refusal
+            assert _diag(checker, 'rejected_parameters') == \
+                hostile.rejected_parameters, values
         # the accepted commands took effect, the rejected kept them
         fx, fy, _, _, _, tz = hostile.cut
         for key, want in (('load_torque_cmd_nm', hostile.load),
@@ -529,3 +535,140 @@ def test_hostile_commands_and_parameters(sim_exe, tmp_path):
         if node.alive():
             node.stop(signal.SIGKILL)
         checker.close()
+
+
+# -- overload ----------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_overload_reported_caught_up_and_resynchronised(sim_exe, tmp_path):
+    if 'max_lag' not in node_fields():  # until the node has it
+        pytest.skip('the node has no max_lag parameter yet')
+    exe, env = sim_exe
+    # phase 1 may not resynchronise (max_lag 60 s); phase 2 must (2 s). The
+    # node runs at nice 19 so that two busy loops per core starve it on any
+    # machine; every busy loop ends by itself after its time
+    res = overload.run(load_seconds=10.0, nice=19, catch_up_bound=30.0,
+                       max_lag=2.0, resync_load_seconds=6.0, env=env,
+                       exe=exe, ros_args=['-p', 'max_lag:=60.0'],
+                       log=str(tmp_path / 'overload.log'))
+    print(json.dumps(res, indent=1))
+    # fell behind and said so, with the lag
+    assert res['achieved_rtf_during_load'] < 0.9
+    assert 'WARN' in res['levels_during_load']
+    assert res['max_lag_reported_s'] > 1.0
+    assert any('s behind the wall clock' in m for m in res['warn_messages'])
+    # caught up when the load ended, without giving up
+    assert res['caught_up'] and not res['error_before_catch_up']
+    # beyond max_lag: ERROR, a marker in truth, then OK again
+    assert res['max_lag_set']
+    assert res['resync_error_reported'], res['resync_message']
+    assert 'resynchronised' in res['resync_message']
+    assert res['resync_marker_samples'] and res['resyncs'] >= 1
+    assert res['ok_after_resync']
+    # and through all of it no sample lost, repeated or non-finite
+    assert res['samples_missing'] == 0 and res['samples_repeated'] == 0, \
+        res['events']
+    assert res['nonfinite_values'] == 0
+    assert res['exit_code'] == 0
+
+
+# -- non-finite state at run time ------------------------------------------------
+
+def test_diverged_state_reports_error_resets_and_goes_on(sim_exe, tmp_path):
+    import spindle_sim_ros.node
+    if not hasattr(spindle_sim_ros.node, 'POISON_ENV'):  # until it has it
+        pytest.skip('the node has no test hook yet')
+    # the test-only hook overwrites the state with NaN at t = 1.5 s, as a
+    # diverging integration would
+    node = start(sim_exe, tmp_path, '-p', 'real_time_factor:=2.0',
+                 extra_env={'SPINDLE_SIM_TEST_POISON_AT': '1.5'})
+    checker = streamcheck.StreamChecker()
+    try:
+        assert checker.wait_for_data(60.0)
+
+        def error_seen():
+            return any(d[1] == 'ERROR' for d in checker.diagnostics)
+        assert checker.spin(30.0, until=error_seen)
+        error = next(d for d in checker.diagnostics if d[1] == 'ERROR')
+        assert 'diverged' in error[2] and 'reset' in error[2]
+        assert streamcheck.diag_float(error[3], 'numerical_errors') == 1
+        # it goes on: at rest with the motor off, then a start runs it up
+        t0 = checker.sim_time()
+        assert checker.spin(20.0, until=lambda: checker.sim_time() > t0 + 1)
+        assert np.abs(checker.last_truth['motor_speed']).max() < 1e-6
+        hostile = Hostile(checker)
+        client = checker.client_node.create_client(Trigger, '/start')
+        checker.spin(10.0, until=client.service_is_ready)
+        assert hostile.call(client, Trigger.Request()).success
+        t1 = checker.sim_time()
+        assert checker.spin(20.0, until=lambda: checker.sim_time() > t1 + 1)
+        speed = checker.last_truth['motor_speed'].mean() * RPM
+        assert speed == pytest.approx(1440.0, rel=0.02)
+        # the stream never broke: contiguous across the reset, all finite
+        assert_clean(checker)
+        assert checker.streams['vibration'].first < 1.5 * RATE  # seen
+        assert node.stop(signal.SIGINT)[0] == 0
+        assert 'diverged' in node.text() or 'non-finite' in node.text()
+    finally:
+        if node.alive():
+            node.stop(signal.SIGKILL)
+        checker.close()
+
+
+# -- batch interrupted -------------------------------------------------------------
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_interrupted_batch_bag_holds_every_message(colcon_install, tmp_path,
+                                                   sig):
+    from pathlib import Path
+
+    from rosbags.highlevel import AnyReader
+    exe = f'{colcon_install}/spindle_sim_ros/lib/spindle_sim_ros/batch'
+    bag = tmp_path / 'run'
+    proc = subprocess.Popen([exe, '--duration', '600', '--out', str(bag),
+                             '--json'], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True,
+                            env=installed_env(colcon_install))
+    try:
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and not (
+                bag.exists() and sum(f.stat().st_size for f in bag.iterdir()
+                                     ) > 4e6):
+            time.sleep(0.05)
+        proc.send_signal(sig)
+        sent = time.monotonic()
+        out, err = proc.communicate(timeout=30)
+        seconds = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert seconds < 5.0  # stops at the next block and closes the bag
+    summary = json.loads(out)
+    assert summary['interrupted']
+    counts, vib, truth = {}, streamcheck.Contiguity(), \
+        streamcheck.Contiguity()
+    with AnyReader([Path(bag)]) as reader:
+        for conn, _, raw in reader.messages():
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic in ('/vibration', '/truth'):
+                msg = reader.deserialize(raw, conn.msgtype)
+                start = round((msg.header.stamp.sec * 10 ** 9 +
+                               msg.header.stamp.nanosec) * RATE / 1e9)
+                (vib if conn.topic == '/vibration' else truth).add(
+                    start, msg.width)
+    # every block written so far: contiguous from sample 0, the same
+    # blocks on every per-block topic, the Imu samples that go with them
+    for stream in (vib, truth):
+        assert stream.first == 0 and stream.missing == 0 and \
+            stream.repeated == 0
+        assert stream.samples == summary['samples']
+    blocks = vib.messages
+    assert counts['/truth'] == counts['/joint_states'] == \
+        counts['/mesh_force'] == blocks
+    for topic in ('/accel/rb1', '/accel/rb2'):
+        assert abs(counts[topic] - summary['samples'] / 16) <= 20, topic
+    assert {t.lstrip('/'): n for t, n in counts.items()} == \
+        {t: n for t, n in summary['messages'].items()
+         if t.lstrip('/') in {k.lstrip('/') for k in counts}}
