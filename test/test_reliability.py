@@ -276,10 +276,11 @@ def _values(name):
                                           int(info.hi) + 1, -2 ** 62]))
     else:
         lo, hi = float(info.lo), float(info.hi)
-        good = PACING.get(name, st.floats(lo, hi))
-        good = st.one_of(good, st.sampled_from(
-            [lo, hi, NAN, INF, -INF, lo - 1.0 - abs(lo),
-             hi + 1.0 + abs(hi), 1e308]))
+        bad = [NAN, INF, -INF, lo - 1.0 - abs(lo), hi + 1.0 + abs(hi), 1e308]
+        # the range edges too, except for the pacing (see PACING)
+        edges = [] if name in PACING else [lo, hi]
+        good = st.one_of(PACING.get(name, st.floats(lo, hi)),
+                         st.sampled_from(edges + bad))
     return st.one_of(good, good, WRONG_TYPES)
 
 
