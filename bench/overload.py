@@ -22,14 +22,15 @@ message (:class:`streamcheck.StreamChecker`):
 1. a few seconds at real time (the reference);
 2. ``--load-seconds`` of busy-loop processes (``--processes``, default two
    per core; each ends by itself after that time) while the node runs at a
-   lower priority (``--nice``, default 10): the node falls behind and must
+   lower priority (``--nice``, default 19): the node falls behind and must
    say so in ``diagnostics`` (level WARN, the lag in ``lag_s``);
 3. the load ends: the node must catch up (lag back to 0) within
    ``--catch-up-bound`` seconds;
-4. resynchronisation: ``max_lag`` is lowered to ``--max-lag`` and the load
-   runs again: once the node is further behind than that it reports ERROR,
-   abandons the backlog (the pace restarts from the current sample) and
-   marks the first sample after it in ``truth`` (field ``resync``).
+4. resynchronisation: ``max_lag`` (60 s or more in phase 2) is lowered to
+   ``--max-lag`` and the load runs again (at most 10 s): once the node is
+   further behind than that it reports ERROR, abandons the backlog (the
+   pace restarts from the current sample) and marks the first sample after
+   it in ``truth`` (field ``resync``).
 
 Throughout, every ``vibration`` and ``truth`` sample must arrive exactly
 once and in order (a resynchronisation drops nothing: it changes the pace,
@@ -277,8 +278,8 @@ def main(argv=None):
     parser.add_argument('--load-seconds', type=float, default=30.0)
     parser.add_argument('--processes', type=int,
                         help='busy-loop processes (default 2 per core)')
-    parser.add_argument('--nice', type=int, default=10,
-                        help='niceness of the node (default 10)')
+    parser.add_argument('--nice', type=int, default=19,
+                        help='niceness of the node (default 19)')
     parser.add_argument('--catch-up-bound', type=float, default=60.0)
     parser.add_argument('--max-lag', type=float, default=3.0,
                         help='max_lag of the resynchronisation phase; a '
@@ -287,9 +288,14 @@ def main(argv=None):
                         'spindle_sim_ros.node from this tree)')
     parser.add_argument('--json', action='store_true', help='print JSON')
     args = parser.parse_args(argv)
+    # phase 2 must catch up, not resynchronise: max_lag above any lag the
+    # load can cause
     res = run(args.load_seconds, args.processes, args.nice,
               args.catch_up_bound,
-              None if args.max_lag < 0 else args.max_lag, exe=args.exe,
+              None if args.max_lag < 0 else args.max_lag,
+              resync_load_seconds=min(args.load_seconds, 10.0),
+              exe=args.exe,
+              ros_args=['-p', f'max_lag:={max(60.0, 2 * args.load_seconds)}'],
               progress=lambda t: print(t, file=sys.stderr, flush=True))
     if args.json:
         print(json.dumps(res, indent=2))
