@@ -32,9 +32,9 @@ message (:class:`streamcheck.StreamChecker`):
    pace restarts from the current sample) and marks the first sample after
    it in ``truth`` (field ``resync``).
 
-Throughout, every ``vibration`` and ``truth`` sample must arrive exactly
-once and in order (a resynchronisation drops nothing: it changes the pace,
-not the samples) and every value must be finite.
+Throughout, every sample of ``vibration``, ``truth`` and both Imu streams
+must arrive exactly once and in order (a resynchronisation drops nothing:
+it changes the pace, not the samples) and every value must be finite.
 
 Usage::
 
