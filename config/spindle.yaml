@@ -7,6 +7,7 @@
     real_time_factor: 1.0
     publish_clock: false
     block_size: 1024
+    max_lag: 10.0
     status_period: 1.0
     frame_prefix: ''
     hardware_id: 'virtual_spindle'

@@ -394,6 +394,11 @@ class BlockEncoder:
             [('t', np.float64)]
             + [(CHANNELS[k], np.float64) for k in self._truth64]
             + [(CHANNELS[k], np.float32) for k in self._truth32])
+        # the node's resynchronisation marker: only the truth message after
+        # a resynchronisation has it (1 at its first sample), so recordings
+        # keep the fixed layout
+        self.truth_marked_layout = CloudLayout(
+            self.truth_layout.dtype.descr + [('resync', np.uint8)])
         self._t = np.zeros(0)
 
     def reset(self) -> None:
@@ -438,14 +443,26 @@ class BlockEncoder:
         return layout.message(
             self.header(block.start_index, self.frame_spindle), data, n)
 
-    def truth(self, block: Block) -> PointCloud2:
-        """Return every model signal of the block at the DAQ rate."""
+    def truth(self, block: Block, resync: bool = False) -> PointCloud2:
+        """
+        Return every model signal of the block at the DAQ rate.
+
+        With ``resync`` the cloud has one more field, ``resync`` (uint8), 1
+        at the first sample: the node resynchronised its pace there.
+        """
         n = len(block)
-        data = self._slabs(n, [self._offsets(n)[:, None],
-                               block.data[:, self._truth64].astype('<f8'),
-                               block.data[:, self._truth32].astype('<f4')])
-        return self.truth_layout.message(
-            self.header(block.start_index, self.frame_spindle), data, n)
+        slabs = [self._offsets(n)[:, None],
+                 block.data[:, self._truth64].astype('<f8'),
+                 block.data[:, self._truth32].astype('<f4')]
+        layout = self.truth_layout
+        if resync:
+            marker = np.zeros((n, 1), np.uint8)
+            marker[0] = 1
+            slabs.append(marker)
+            layout = self.truth_marked_layout
+        return layout.message(
+            self.header(block.start_index, self.frame_spindle),
+            self._slabs(n, slabs), n)
 
     def accel(self, block: Block) -> Dict[str, List[Message]]:
         """Return the anti-aliased, decimated Imu messages per sensor."""

@@ -86,6 +86,13 @@ READ_ONLY_MODEL = ('read-only: fixes the model structure, matrices, time step '
 READ_ONLY_NODE = 'read-only: takes effect at start only'
 
 LATE_MIN = 0.02  # s, smallest lateness counted as an overrun
+#: test-only hook (environment variable): at the first block at or after
+#: this simulated time, s, the node overwrites its state with NaN as a
+#: diverging integration would, so the recovery (ERROR, reset) is testable
+POISON_ENV = 'SPINDLE_SIM_TEST_POISON_AT'
+#: depth of the command subscriptions: a burst of commands while a tick
+#: catches up must be taken (and checked, and counted), not overwritten
+COMMAND_DEPTH = 100
 TICK_BUDGET = 0.05  # s of wall time a tick may spend catching up
 #: shortest timer period, s: each executor wake-up costs ~0.5 ms of
 #: Python, so above 25 blocks/s (real_time_factor > 2 at the defaults) a
@@ -180,6 +187,13 @@ class SpindleSimNode(Node):
         self.rejected_commands = 0
         self.rejected_parameters = 0
         self.numerical_errors = 0
+        self.resyncs = 0
+        self._resync_info = (0.0, 0)  # lag abandoned (s), sample index
+        self._resync_mark = False  # mark the next truth message
+        self._param_requests = self._param_accepted = 0
+        poison = os.environ.get(POISON_ENV)
+        self._poison_index = None if not poison else int(round(
+            float(poison) * self.config.sensor.daq_rate_hz))
         self.blocks = 0
         self._max_lateness = 0.0  # s, worst block lateness this period
         self.run_state = 'stopped'
@@ -198,6 +212,10 @@ class SpindleSimNode(Node):
         self._status_timer = None
         self._start_status_timer()
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        # count every refused set, including those rclpy refuses before
+        # _on_set_parameters (type, range, read-only, undeclared)
+        self.add_pre_set_parameters_callback(self._count_request)
+        self.add_post_set_parameters_callback(self._count_accepted)
         self.get_logger().info(
             f'spindle_sim: {self.config.sensor.daq_rate_hz:g} Hz DAQ, '
             f'{self.params.block_size} samples/block, Imu '
@@ -260,6 +278,13 @@ class SpindleSimNode(Node):
                     float: 'a number', str: 'a string'}[info.type]
         first = str(err).splitlines()[0] if str(err) else type(err).__name__
         return f'parameter {name}={value!r}: expected {expected} ({first})'
+
+    def _count_request(self, params: List[Parameter]) -> List[Parameter]:
+        self._param_requests += len(params)
+        return params
+
+    def _count_accepted(self, params: List[Parameter]) -> None:
+        self._param_accepted += len(params)
 
     def _on_set_parameters(self, params: List[Parameter]
                            ) -> SetParametersResult:
@@ -333,9 +358,9 @@ class SpindleSimNode(Node):
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', _qos(10)) \
             if self.params.publish_clock else None
         self.create_subscription(Wrench, 'cmd/cutting', self._on_cutting,
-                                 _qos(10))
+                                 _qos(COMMAND_DEPTH))
         self.create_subscription(Float64, 'cmd/load_torque',
-                                 self._on_load_torque, _qos(10))
+                                 self._on_load_torque, _qos(COMMAND_DEPTH))
         self.create_service(Trigger, 'start', self._srv_start)
         self.create_service(Trigger, 'stop', self._srv_stop)
         self.create_service(Trigger, 'reset', self._srv_reset)
@@ -451,12 +476,29 @@ class SpindleSimNode(Node):
             lateness = now - self._due(self.state.sample_index + n)
             if lateness < -0.5 * period:
                 return
+            if lateness > self.params.max_lag:
+                self._resync(lateness)
+                continue  # re-anchored: the next block is on time again
             if lateness > late_limit:
                 self.overruns += 1
             self._max_lateness = max(self._max_lateness, lateness)
             self._step(n)
             if self._now() - start > TICK_BUDGET:
                 return  # let services and subscriptions in; resume next tick
+
+    def _resync(self, lag: float) -> None:
+        # too far behind to catch up: restart the pace from this sample;
+        # samples stay contiguous, only the wall-clock relation jumps
+        self.resyncs += 1
+        index = self.state.sample_index
+        self._resync_info = (lag, index)
+        self._resync_mark = True
+        self._anchor()
+        self.get_logger().error(
+            f'{lag:.1f} s behind the wall clock, beyond max_lag '
+            f'({self.params.max_lag:g} s): resynchronised at sample {index} '
+            f'(t = {index / self.config.sensor.daq_rate_hz:.6f} s); no '
+            'sample dropped, the backlog is abandoned (truth field resync)')
 
     def _load_scenario(self) -> Optional[ScenarioRunner]:
         """Return the runner of the ``scenario`` file, or None."""
@@ -479,6 +521,10 @@ class SpindleSimNode(Node):
         return block
 
     def _step(self, n: int) -> None:
+        if self._poison_index is not None and \
+                self.state.sample_index >= self._poison_index:
+            self._poison_index = None
+            self.state.x[:] = math.nan  # POISON_ENV: a diverged state
         try:
             block = self._advance(n)
         except NumericalError as err:
@@ -498,6 +544,10 @@ class SpindleSimNode(Node):
         # the model's config: runtime accel.* changes (parameter sets,
         # scenario events) reach the sensor stage from this block
         msgs = self.encoder.encode(block, self.model.config)
+        if self._resync_mark:
+            # the first block after a resynchronisation: marked in truth
+            self._resync_mark = False
+            msgs['truth'] = self.encoder.truth(block, resync=True)
         for topic, msg in msgs.items():
             if isinstance(msg, list):
                 publish = self._raw_publish.get(topic)
@@ -542,7 +592,7 @@ class SpindleSimNode(Node):
 
     def _mark(self):
         return (self._now(), self.state.sample_index, self.overruns,
-                self.rejected_commands, self.numerical_errors)
+                self.rejected_commands, self.numerical_errors, self.resyncs)
 
     def _achieved(self, mark) -> float:
         wall = self._now() - mark[0]
@@ -587,6 +637,10 @@ class SpindleSimNode(Node):
         new_overruns = self.overruns - mark[2]
         new_rejected = self.rejected_commands - mark[3]
         new_errors = self.numerical_errors - mark[4]
+        new_resyncs = self.resyncs - mark[5]
+        # how far the simulation is behind its wall-clock schedule now
+        lag = 0.0 if self._anchor_wall is None else max(
+            0.0, self._now() - self._due(self.state.sample_index))
         self._diag_mark = self._mark()
         motor, spindle, mesh = self.speeds()
         rtf = self.params.real_time_factor
@@ -595,10 +649,16 @@ class SpindleSimNode(Node):
         if new_errors:
             level, message = DiagnosticStatus.ERROR, \
                 f'model diverged, reset to rest: {self._last_error}'
+        elif new_resyncs:
+            lag_lost, index = self._resync_info
+            level, message = DiagnosticStatus.ERROR, \
+                f'resynchronised: {lag_lost:.1f} s behind the wall clock ' \
+                f'(max_lag {self.params.max_lag:g} s); pace restarted at ' \
+                f'sample {index}, no sample dropped'
         elif new_overruns or achieved < 0.9 * rtf:
             level, message = DiagnosticStatus.WARN, \
-                f'{self.run_state}; behind the wall clock ({new_overruns} ' \
-                'overruns in the last period)'
+                f'{self.run_state}; {lag:.2f} s behind the wall clock ' \
+                f'({new_overruns} overruns in the last period)'
         elif new_rejected:
             level, message = DiagnosticStatus.WARN, \
                 f'{self.run_state}; {new_rejected} commands rejected'
@@ -617,7 +677,13 @@ class SpindleSimNode(Node):
             'overruns': self.overruns,
             'max_lateness_ms': 1e3 * max_lateness,
             'rejected_commands': self.rejected_commands,
-            'rejected_parameters': self.rejected_parameters,
+            'lag_s': lag,
+            'max_lag_s': self.params.max_lag,
+            'resyncs': self.resyncs,
+            'last_resync_sample': self._resync_info[1],
+            'last_resync_lag_s': self._resync_info[0],
+            'rejected_parameters': self._param_requests -
+            self._param_accepted,
             'numerical_errors': self.numerical_errors,
             'load_torque_cmd_nm': self.commands.load_torque,
             'cutting_force_tangential_n':

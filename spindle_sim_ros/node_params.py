@@ -52,6 +52,13 @@ class NodeParams:
         'truth message; 1024 at 25600 Hz is 25 ticks/s (40 ms): few '
         'enough messages for a plain rclpy subscriber, short enough for '
         'commands to act within 40 ms', 16, 65536)
+    max_lag: float = spec(
+        10.0, 's', 'largest lag behind the wall clock the node catches up '
+        'from; further behind, it reports ERROR in diagnostics and '
+        'resynchronises: the backlog is abandoned (every sample is still '
+        'published, the pace restarts from the current one) and the next '
+        'truth message marks its first sample (field resync)', 0.1, 3600.0,
+        runtime=True)
     status_period: float = spec(
         1.0, 's', 'period of the INFO status line (motor and spindle rpm, '
         'mesh frequency, achieved real-time factor); 0 turns it off', 0.0,

@@ -47,7 +47,7 @@ from spindle_sim_ros.model import Commands, NumericalError, ParameterError, \
 from spindle_sim_ros.model import kernel
 from spindle_sim_ros.model.drive import synchronous_speed
 from spindle_sim_ros.model.params import all_fields, coerce
-from spindle_sim_ros.node import MAX_CUTTING_FORCE, MAX_TORQUE
+from spindle_sim_ros.node import MAX_CUTTING_FORCE, MAX_TORQUE, POISON_ENV
 from spindle_sim_ros.node_params import node_fields, node_params_from
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -478,9 +478,8 @@ def test_hostile_commands_and_parameters(sim_exe, tmp_path):
             hostile.rejected_commands, values
         # every refused set: by rclpy (type, range, read-only, unknown) or
         # by the node (model checks); each also answered with a reason
-        if 'max_lag' in node_fields():  # the node counting every refusal
-            assert _diag(checker, 'rejected_parameters') == \
-                hostile.rejected_parameters, values
+        assert _diag(checker, 'rejected_parameters') == \
+            hostile.rejected_parameters, values
         # the accepted commands took effect, the rejected kept them
         fx, fy, _, _, _, tz = hostile.cut
         for key, want in (('load_torque_cmd_nm', hostile.load),
@@ -542,8 +541,6 @@ def test_hostile_commands_and_parameters(sim_exe, tmp_path):
 
 @pytest.mark.slow
 def test_overload_reported_caught_up_and_resynchronised(sim_exe, tmp_path):
-    if 'max_lag' not in node_fields():  # until the node has it
-        pytest.skip('the node has no max_lag parameter yet')
     exe, env = sim_exe
     # phase 1 may not resynchronise (max_lag 60 s); phase 2 must (2 s). The
     # node runs at nice 19 so that two busy loops per core starve it on any
@@ -576,13 +573,10 @@ def test_overload_reported_caught_up_and_resynchronised(sim_exe, tmp_path):
 # -- non-finite state at run time ------------------------------------------------
 
 def test_diverged_state_reports_error_resets_and_goes_on(sim_exe, tmp_path):
-    import spindle_sim_ros.node
-    if not hasattr(spindle_sim_ros.node, 'POISON_ENV'):  # until it has it
-        pytest.skip('the node has no test hook yet')
     # the test-only hook overwrites the state with NaN at t = 1.5 s, as a
     # diverging integration would
     node = start(sim_exe, tmp_path, '-p', 'real_time_factor:=2.0',
-                 extra_env={'SPINDLE_SIM_TEST_POISON_AT': '1.5'})
+                 extra_env={POISON_ENV: '1.5'})
     checker = streamcheck.StreamChecker()
     try:
         assert checker.wait_for_data(60.0)
