@@ -572,14 +572,20 @@ def test_overload_reported_caught_up_and_resynchronised(sim_exe, tmp_path):
 
 # -- non-finite state at run time ------------------------------------------------
 
+POISON_AT = 8.0  # s of simulated time
+
+
 def test_diverged_state_reports_error_resets_and_goes_on(sim_exe, tmp_path):
-    # the test-only hook overwrites the state with NaN at t = 1.5 s, as a
-    # diverging integration would
+    # the test-only hook overwrites the state with NaN at t = 8 s (4 s of
+    # wall time), as a diverging integration would
     node = start(sim_exe, tmp_path, '-p', 'real_time_factor:=2.0',
-                 extra_env={POISON_ENV: '1.5'})
+                 extra_env={POISON_ENV: str(POISON_AT)})
     checker = streamcheck.StreamChecker()
     try:
         assert checker.wait_for_data(60.0)
+        # diagnostics are volatile: be subscribed before the ERROR comes
+        assert checker.spin(30.0, until=lambda: checker.diagnostics)
+        assert checker.sim_time() < POISON_AT, 'started too slowly'
 
         def error_seen():
             return any(d[1] == 'ERROR' for d in checker.diagnostics)
@@ -601,7 +607,7 @@ def test_diverged_state_reports_error_resets_and_goes_on(sim_exe, tmp_path):
         assert speed == pytest.approx(1440.0, rel=0.02)
         # the stream never broke: contiguous across the reset, all finite
         assert_clean(checker)
-        assert checker.streams['vibration'].first < 1.5 * RATE  # seen
+        assert checker.streams['vibration'].first < POISON_AT * RATE  # seen
         assert node.stop(signal.SIGINT)[0] == 0
         assert 'diverged' in node.text() or 'non-finite' in node.text()
     finally:
