@@ -202,9 +202,7 @@ def print_table(res, out=sys.stdout):
         ('exit code, time to exit on SIGINT',
          f'{res["exit_code"]}, {res["stop_seconds"]:.2f} s'),
     ]
-    width = max(len(r[0]) for r in rows)
-    for name, value in rows:
-        print(f'{name:<{width}}  {value}', file=out)
+    streamcheck.print_rows(rows, out)
 
 
 def main(argv=None):

@@ -600,6 +600,13 @@ class StreamChecker:
         self._rclpy.shutdown(context=self.context)
 
 
+def print_rows(rows, out) -> None:
+    """Print ``(name, value)`` rows as a two-column table to ``out``."""
+    width = max(len(name) for name, _ in rows)
+    for name, value in rows:
+        print(f'{name:<{width}}  {value}', file=out)
+
+
 def diag_float(values: Optional[dict], key: str, default=float('nan')
                ) -> float:
     """Return a diagnostics value as a float (``default`` when absent)."""
