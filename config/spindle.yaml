@@ -82,7 +82,7 @@
       gear_growth_rate: 0.0  # [1/s] [0, 10] 1/s
       bearing_kind: 'none'  # one of 'none', 'outer', 'inner', 'ball'
       bearing_location: 'rb1'  # one of 'rb1', 'rb2'
-      bearing_depth: 5e-06  # [m] [0, 0.001] m
+      bearing_depth: 5.0e-06  # [m] [0, 0.001] m
       bearing_width: 0.001  # [m] (1e-05, 0.02] m
       bearing_angle: 0.0  # [deg] [-180, 180] deg
       bearing_onset: 0.0  # [s] [0, 1e+06] s

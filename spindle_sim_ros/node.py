@@ -36,7 +36,7 @@ import math
 import os
 import sys
 import time
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Wrench, WrenchStamped
@@ -702,17 +702,45 @@ class SpindleSimNode(Node):
 
 # -- start-up ---------------------------------------------------------------
 
-def _params_files(args: List[str]) -> List[str]:
-    files = []
+def _ros_args(args: List[str]) -> List[List[str]]:
+    """Return the ``(flag, value)`` pairs of every ``--ros-args`` section."""
+    pairs = []
     in_ros = False
-    for k, arg in enumerate(args):
+    k = 0
+    while k < len(args):
+        arg = args[k]
         if arg == '--ros-args':
             in_ros = True
         elif arg == '--':
             in_ros = False
-        elif in_ros and arg == '--params-file' and k + 1 < len(args):
-            files.append(args[k + 1])
-    return files
+        elif in_ros and arg in ('--params-file', '-r', '--remap') and \
+                k + 1 < len(args):
+            pairs.append([arg, args[k + 1]])
+            k += 1
+        k += 1
+    return pairs
+
+
+def node_identity(args: List[str]) -> Tuple[str, str]:
+    """
+    Return the node's (name, namespace) after the command line's remaps.
+
+    Only ``__node``/``__name`` and ``__ns`` rules, plain or prefixed with
+    this node's name (``spindle_sim:__ns:=/x``), as rcl applies them.
+    """
+    name, namespace = NODE_NAME, '/'
+    for flag, rule in _ros_args(args):
+        if flag == '--params-file':
+            continue
+        left, sep, rhs = rule.partition(':=')
+        target, _, lhs = left.rpartition(':')
+        if not sep or (target and target != NODE_NAME):
+            continue
+        if lhs in ('__node', '__name'):
+            name = rhs
+        elif lhs == '__ns':
+            namespace = rhs
+    return name, namespace
 
 
 def precheck_params_files(args: List[str]) -> None:
@@ -721,6 +749,10 @@ def precheck_params_files(args: List[str]) -> None:
 
     rcl reports a broken file with several log lines and no parameter
     name; reading it here first gives one line naming the parameter.
+    Values are typed as rcl types them (``5e-06`` is a double) and only
+    the sections that apply to this node (``/**``, ``/**/spindle_sim``,
+    ``/ns/spindle_sim``, ... after the command line's ``__ns`` and
+    ``__node`` remaps) are checked, as rcl applies them.
 
     Raises
     ------
@@ -730,21 +762,25 @@ def precheck_params_files(args: List[str]) -> None:
     """
     infos = dict(node_fields())
     infos.update(all_fields())
-    for path in _params_files(args):
+    name, namespace = node_identity(args)
+    for flag, path in _ros_args(args):
+        if flag != '--params-file':
+            continue
         try:
-            values = read_parameter_file(path, NODE_NAME)
-            for name, value in values.items():
-                if name == 'use_sim_time' or name.startswith('qos_overrides.'):
+            values = read_parameter_file(path, name, namespace,
+                                         require=False)
+            for key, value in values.items():
+                if key == 'use_sim_time' or key.startswith('qos_overrides.'):
                     continue
-                if name not in infos:
-                    raise ParameterError(name, value, 'unknown parameter')
-                info = infos[name]
+                if key not in infos:
+                    raise ParameterError(key, value, 'unknown parameter')
+                info = infos[key]
                 if info.type is float and isinstance(value, int) and \
                         not isinstance(value, bool):
                     value = float(value)
                 if info.type is not type(coerce(info, value)) or \
                         (info.type is not str and isinstance(value, str)):
-                    raise ParameterError(name, value, 'expected a '
+                    raise ParameterError(key, value, 'expected a '
                                          f'{info.type.__name__}')
         except ParameterError as err:
             raise StartupError(f'{path}: {err}') from None

@@ -133,3 +133,52 @@ def test_installed_sim_starts_and_stops_on_sigint(colcon_install):
             proc.kill()
             proc.communicate()
     assert proc.returncode == 0, ''.join(output) + rest
+
+
+def _launch_command(colcon_install, namespace=''):
+    """
+    Return the command line that spindle.launch.py starts.
+
+    launch_ros is not on PyPI; its Node action runs the executable with
+    ``-r __node:=<name>``, ``-r __ns:=<absolute namespace>`` and each
+    parameter file as ``--params-file <path>``.
+    """
+    exe = os.path.join(colcon_install, PACKAGE, 'lib', PACKAGE, 'sim')
+    params = os.path.join(colcon_install, PACKAGE, 'share', PACKAGE,
+                          'config', 'spindle.yaml')
+    return [exe, '--ros-args', '-r', '__node:=spindle_sim',
+            '-r', f'__ns:=/{namespace}', '--params-file', params]
+
+
+@pytest.mark.parametrize('namespace', ['', 'spindle2'])
+def test_launch_file_command_line_runs_on_the_shipped_params(colcon_install,
+                                                             namespace):
+    # issue 12.1: the shipped config/spindle.yaml (5e-06 without a dot)
+    # made this exact command exit 1 at start
+    proc = subprocess.Popen(_launch_command(colcon_install, namespace),
+                            env=installed_env(colcon_install), cwd='/',
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    output = []
+    try:
+        selector = selectors.DefaultSelector()
+        selector.register(proc.stdout, selectors.EVENT_READ)
+        deadline = time.monotonic() + 120
+        # the status line (t=... s) comes once a second from a running node
+        while not any(' t=' in line for line in output):
+            remaining = deadline - time.monotonic()
+            assert remaining > 0, 'no status line:\n' + ''.join(output)
+            if selector.select(timeout=remaining):
+                line = proc.stdout.readline()
+                assert line, 'sim exited early:\n' + ''.join(output)
+                output.append(line)
+        assert proc.poll() is None, ''.join(output)
+        proc.send_signal(signal.SIGINT)
+        rest, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    text = ''.join(output) + rest
+    assert proc.returncode == 0, text
+    assert 'expected a' not in text, text

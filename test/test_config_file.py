@@ -15,10 +15,16 @@
 """The committed parameter file matches the code's defaults and loads."""
 
 import importlib.util
+import math
 import os
 
+import pytest
 from spindle_sim_ros.model import SpindleConfig
-from spindle_sim_ros.model.config_io import load_config, read_parameter_file
+from spindle_sim_ros.model.config_io import load_config, rcl_scalar, \
+    read_parameter_file
+from spindle_sim_ros.model.params import all_fields, ParameterError
+from spindle_sim_ros.node import node_identity, precheck_params_files, \
+    StartupError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(ROOT, 'config', 'spindle.yaml')
@@ -49,3 +55,105 @@ def test_node_parameters_in_file_equal_node_defaults():
     extra = _gen_config().node_defaults()
     values = read_parameter_file(CONFIG)
     assert {name: values[name] for name in extra} == extra
+
+
+def test_shipped_file_types_values_as_rcl_does():
+    # issue 12.1: YAML 1.1 (PyYAML's default) reads 5e-06 as a string
+    values = read_parameter_file(CONFIG)
+    assert isinstance(values['fault.bearing_depth'], float)
+    assert values['fault.bearing_depth'] == 5e-06
+
+
+def test_generator_writes_floats_every_yaml_reader_types_as_floats():
+    import yaml
+    with open(CONFIG, encoding='utf-8') as f:
+        plain = yaml.safe_load(f)['/**']['ros__parameters']
+    infos = all_fields()
+    for name, info in infos.items():
+        comp, field = name.split('.', 1)
+        if info.type is float:
+            value = plain[comp][field]
+            assert isinstance(value, float), (name, value)
+
+
+def test_node_precheck_accepts_the_shipped_file():
+    precheck_params_files(['sim', '--ros-args', '--params-file', CONFIG])
+
+
+@pytest.mark.parametrize('text, expected', [
+    ('5e-06', 5e-06), ('1E3', 1000.0), ('-.5', -0.5), ('1.', 1.0),
+    ('.inf', math.inf), ('-.Inf', -math.inf), ('0x10', 16), ('017', 15),
+    ('-42', -42), ('+7', 7), ('yes', True), ('Off', False), ('on', True),
+    ('9223372036854775808', 9.223372036854775808e18), ('1_000', '1_000'),
+    ('abc', 'abc'), ('1e', '1e'), ('0x1p3', 8.0), ('null', 'null'),
+])
+def test_scalars_are_typed_as_rcl_get_value_types_them(text, expected):
+    # rcl_yaml_param_parser/src/parse.c, get_value: bool words, strtoll
+    # (base 0), .inf/.nan, strtod, else string
+    value = rcl_scalar(text)
+    assert type(value) is type(expected)
+    assert value == expected
+
+
+def test_quoted_scalars_stay_strings(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_text('/**:\n  ros__parameters:\n'
+                    "    frame_prefix: '5e-06'\n"
+                    '    hardware_id: "true"\n')
+    values = read_parameter_file(str(path))
+    assert values == {'frame_prefix': '5e-06', 'hardware_id': 'true'}
+
+
+@pytest.mark.parametrize('key, namespace, applies', [
+    ('/**', '/', True), ('/**', '/spindle2', True),
+    ('/**/spindle_sim', '/spindle2', True), ('/**/spindle_sim', '/', True),
+    ('/spindle2/spindle_sim', '/spindle2', True),
+    ('/spindle2/spindle_sim', '/', False), ('spindle_sim', '/', True),
+    ('/*/spindle_sim', '/spindle2', True), ('/*/spindle_sim', '/', False),
+    ('/other', '/', False),
+])
+def test_namespaced_sections_apply_as_rcl_applies_them(tmp_path, key,
+                                                       namespace, applies):
+    # issue 12.7: '/spindle2/spindle_sim:' and '/**/spindle_sim:' keys were
+    # refused at start although rcl accepts them
+    path = tmp_path / 'p.yaml'
+    path.write_text(f'{key}:\n  ros__parameters:\n    gear:\n      z1: 24\n')
+    values = read_parameter_file(str(path), 'spindle_sim', namespace,
+                                 require=False)
+    assert values == ({'gear.z1': 24} if applies else {})
+    args = ['sim', '--ros-args', '-r', f'__ns:={namespace}',
+            '--params-file', str(path)]
+    precheck_params_files(args)
+
+
+def test_nested_namespace_section(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_text('spindle2:\n  spindle_sim:\n    ros__parameters:\n'
+                    '      gear.z1: 22\n')
+    assert read_parameter_file(str(path), 'spindle_sim', '/spindle2') == \
+        {'gear.z1': 22}
+
+
+def test_precheck_still_names_a_bad_parameter(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_text('/**/spindle_sim:\n  ros__parameters:\n'
+                    '    fault.bearing_depth: deep\n')
+    with pytest.raises(StartupError, match='fault.bearing_depth'):
+        precheck_params_files(['sim', '--ros-args', '--params-file',
+                               str(path)])
+
+
+def test_non_utf8_file_is_a_one_line_error(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_bytes(b'/**:\n  ros__parameters:\n    hardware_id: \xff\n')
+    with pytest.raises(ParameterError, match='not UTF-8'):
+        read_parameter_file(str(path))
+
+
+def test_node_identity_follows_remaps():
+    assert node_identity(['sim', '--ros-args', '-r', '__ns:=/a', '-r',
+                          '__node:=b']) == ('b', '/a')
+    assert node_identity(['sim', '--ros-args', '-r',
+                          'other:__ns:=/x']) == ('spindle_sim', '/')
+    assert node_identity(['sim', '--ros-args', '--remap',
+                          'spindle_sim:__ns:=/y']) == ('spindle_sim', '/y')

@@ -65,7 +65,8 @@ def node_params_from_args(args):
     from ..node_params import NODE_DEFAULTS, node_params_from
     values = {}
     if args.params:
-        values.update(read_parameter_file(args.params))
+        values.update(read_parameter_file(
+            args.params, namespace=getattr(args, 'namespace', '/')))
     values.update(parse_assignments(args.assignments))
     return node_params_from({k: v for k, v in values.items()
                              if k in NODE_DEFAULTS})

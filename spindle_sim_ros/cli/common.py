@@ -46,7 +46,8 @@ def config_from_args(args: argparse.Namespace) -> SpindleConfig:
     """Build the configuration, or exit 2 with a one-line error."""
     try:
         return load_config(args.params, args.assignments,
-                           extra_names=node_parameter_names())
+                           extra_names=node_parameter_names(),
+                           namespace=getattr(args, 'namespace', '/'))
     except ParameterError as err:
         fail(str(err))
 

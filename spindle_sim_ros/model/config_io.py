@@ -21,12 +21,110 @@ dotted keys, ``motor.poles: 4``. The same file is read by the node (through
 rclpy's ``--params-file``) and by the command-line tools (here).
 """
 
-from typing import Any, Dict, Iterable, Optional
+import math
+import re
+from typing import Any, Dict, Iterable, List, Optional, Tuple
 
 import yaml
 
 from .params import all_fields, iter_fields, ParameterError, \
     parse_assignments, SpindleConfig, with_values
+
+
+# -- rcl's scalar typing ---------------------------------------------------
+#
+# rcl_yaml_param_parser (src/parse.c, get_value) types a scalar by itself,
+# not by YAML 1.1's resolvers that PyYAML uses: a quoted or !!str scalar is a
+# string; Y/y/yes/true/on (and the capitalised forms) and their negatives
+# are booleans; what strtoll(value, 0) reads whole is an integer (so 0x1f is
+# 31 and 017 is 15); .nan/.inf forms and what strtod reads whole are
+# doubles; anything else is a string. PyYAML's SafeLoader reads 5e-06 (no
+# dot) as a string, which rcl reads as 5e-06: the node's pre-check must type
+# values as rcl does, or it refuses files that the node then accepts.
+
+_RCL_TRUE = ('Y', 'y', 'yes', 'Yes', 'YES', 'true', 'True', 'TRUE', 'on',
+             'On', 'ON')
+_RCL_FALSE = ('N', 'n', 'no', 'No', 'NO', 'false', 'False', 'FALSE', 'off',
+              'Off', 'OFF')
+_RCL_SPECIAL = {f'{sign}.{word}': float(f'{sign or "+"}{word}')
+                for sign in ('', '+', '-') for word in ('inf', 'Inf', 'INF')}
+_RCL_SPECIAL.update({f'.{w}': math.nan for w in ('nan', 'NaN', 'NAN')})
+# strtoll with base 0: optional space and sign, then hex, octal or decimal
+_C_INT = re.compile(r'\s*[+-]?(0[xX][0-9a-fA-F]+|0[0-7]*|[1-9][0-9]*)')
+# strtod (C locale): decimal with optional exponent, hex floats, inf, nan
+_C_FLOAT = re.compile(
+    r'\s*[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?'
+    r'|0[xX]([0-9a-fA-F]+\.?[0-9a-fA-F]*|\.[0-9a-fA-F]+)([pP][+-]?\d+)?'
+    r'|inf(inity)?|nan(\([0-9A-Za-z_]*\))?)', re.IGNORECASE)
+_INT64 = 2 ** 63
+
+
+def rcl_scalar(text: str) -> Any:
+    """
+    Return a plain (unquoted, untagged) YAML scalar typed as rcl types it.
+
+    Parameters
+    ----------
+    text : str
+        The scalar's text.
+
+    Returns
+    -------
+    bool, int, float or str
+        As ``rcl_yaml_param_parser``'s ``get_value`` would give it: an
+        integer that overflows int64 is read as a double, as ``strtoll``
+        (ERANGE) then ``strtod`` do.
+
+    """
+    if text in _RCL_TRUE:
+        return True
+    if text in _RCL_FALSE:
+        return False
+    if _C_INT.fullmatch(text):
+        digits = text.strip()
+        sign = -1 if digits.startswith('-') else 1
+        digits = digits.lstrip('+-')
+        if digits[:2] in ('0x', '0X'):
+            value = sign * int(digits[2:], 16)
+        elif len(digits) > 1 and digits.startswith('0'):
+            value = sign * int(digits[1:], 8)
+        else:
+            value = sign * int(digits)
+        if -_INT64 <= value < _INT64:
+            return value
+    if text in _RCL_SPECIAL:
+        return _RCL_SPECIAL[text]
+    if _C_FLOAT.fullmatch(text):
+        body = text.strip()
+        if re.match(r'[+-]?0[xX]', body):
+            sign = -1.0 if body.startswith('-') else 1.0
+            hexpart = body.lstrip('+-')
+            if 'p' not in hexpart.lower():
+                hexpart += 'p0'
+            return sign * float.fromhex(hexpart)
+        if 'nan' in body.lower():
+            return math.nan
+        return float(body)
+    return text
+
+
+class RclLoader(yaml.SafeLoader):
+    """A PyYAML loader that types plain scalars as rcl does (see above)."""
+
+    def construct_rcl_scalar(self, node: yaml.ScalarNode) -> Any:
+        """Return a scalar node's value, typed as rcl types it."""
+        text = self.construct_scalar(node)
+        if node.style in ("'", '"') or node.tag == 'tag:yaml.org,2002:str':
+            return text
+        return rcl_scalar(text)
+
+
+# one tag for every plain scalar: rcl_scalar then decides, not YAML 1.1
+RclLoader.yaml_implicit_resolvers = {}
+_RCL_PLAIN = 'tag:spindle_sim_ros,2026:rcl-plain'
+RclLoader.add_implicit_resolver(_RCL_PLAIN, re.compile(r'.*', re.DOTALL),
+                                None)
+RclLoader.add_constructor(_RCL_PLAIN, RclLoader.construct_rcl_scalar)
 
 
 def _flatten(prefix: str, node: Any, out: Dict[str, Any]) -> None:
@@ -37,50 +135,129 @@ def _flatten(prefix: str, node: Any, out: Dict[str, Any]) -> None:
         out[prefix] = node
 
 
-def read_parameter_file(path: str, node_name: str = 'spindle_sim'
-                        ) -> Dict[str, Any]:
+def load_parameter_yaml(path: str) -> Any:
     """
-    Return ``{'name': value}`` of a ROS 2 parameter file.
-
-    Parameters
-    ----------
-    path : str
-        YAML file with ``<node or /**>: ros__parameters: ...``.
-    node_name : str
-        Sections for ``/**``, ``node_name`` and ``/node_name`` are merged
-        in that order.
+    Return the document of a YAML parameter file, scalars typed as by rcl.
 
     Raises
     ------
     ParameterError
-        When the file cannot be read or has no ``ros__parameters``.
+        One line: the file cannot be opened, is not UTF-8 or not YAML.
 
     """
     try:
-        with open(path, encoding='utf-8') as f:
-            doc = yaml.safe_load(f)
+        with open(path, 'rb') as f:
+            text = f.read().decode('utf-8')
+        return yaml.load(text, Loader=RclLoader)  # noqa: S506 - safe loader
+    except UnicodeDecodeError as err:
+        raise ParameterError('--params', path, 'cannot read: not UTF-8 '
+                             f'(byte {err.start})') from None
     except (OSError, yaml.YAMLError) as err:
         first = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise ParameterError('--params', path, f'cannot read: {first}'
                              ) from None
+
+
+def parameter_sections(doc: Any) -> List[Tuple[str, Dict[str, Any]]]:
+    """
+    Return the ``(node name, {name: value})`` sections of a parameter file.
+
+    As rcl reads them: nested mappings above ``ros__parameters`` are
+    namespaces (``/ns: node: ros__parameters:`` is ``/ns/node``), a name
+    without a leading slash gets one, and the sections keep file order.
+    Parameter names are flattened with dots (``motor: {poles: 4}`` is
+    ``motor.poles``).
+    """
+    out: List[Tuple[str, Dict[str, Any]]] = []
+
+    def walk(prefix: str, node: Any) -> None:
+        if not isinstance(node, dict):
+            return
+        for key, value in node.items():
+            name = f'{prefix}/{str(key).strip("/")}'
+            if isinstance(value, dict) and 'ros__parameters' in value:
+                values: Dict[str, Any] = {}
+                _flatten('', value['ros__parameters'] or {}, values)
+                out.append((name, values))
+            else:
+                walk(name, value)
+
+    walk('', doc)
+    return out
+
+
+def section_matches(section: str, node_fqn: str) -> bool:
+    """
+    Return whether a parameter-file section applies to a node.
+
+    rclpy's rule (``_populate_node_parameters_from_rcl_params``): ``/*``
+    in the section name matches one name token and ``/**`` any number,
+    the rest must equal the node's fully qualified name.
+    """
+    pattern = re.escape(section).replace(re.escape('/*'), r'(/\w+)')
+    pattern = pattern.replace(r'(/\w+)\*', r'(/\w+)*')
+    return re.fullmatch(pattern, node_fqn) is not None
+
+
+def node_fqn(name: str = 'spindle_sim', namespace: str = '/') -> str:
+    """Return ``/namespace/name`` with single slashes."""
+    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
+    return f'{ns}/{name}'
+
+
+def read_parameter_file(path: str, node_name: str = 'spindle_sim',
+                        namespace: str = '/', require: bool = True
+                        ) -> Dict[str, Any]:
+    """
+    Return ``{'name': value}`` of a ROS 2 parameter file for one node.
+
+    Parameters
+    ----------
+    path : str
+        YAML file with ``<node or /**>: ros__parameters: ...`` sections.
+    node_name, namespace : str
+        The node the values are for: every section that applies to
+        ``/namespace/node_name`` (:func:`section_matches`) is merged in
+        file order, later values winning, as rclpy merges them.
+    require : bool
+        Raise when no section applies to the node (the command-line
+        tools); the node passes False, as rcl ignores such a file.
+
+    Raises
+    ------
+    ParameterError
+        When the file cannot be read, has no section for the node, or a
+        value is empty (rcl: "No value").
+
+    """
+    doc = load_parameter_yaml(path)
     if not isinstance(doc, dict):
         raise ParameterError('--params', path, 'not a ROS parameter file')
+    fqn = node_fqn(node_name, namespace)
     out: Dict[str, Any] = {}
-    found = False
-    for key in ('/**', node_name, '/' + node_name):
-        section = doc.get(key)
-        if isinstance(section, dict) and 'ros__parameters' in section:
-            found = True
-            _flatten('', section['ros__parameters'] or {}, out)
-    if not found:
+    sections = parameter_sections(doc)
+    if not sections:
         raise ParameterError('--params', path, "no '/**: ros__parameters:' "
                              f"or '{node_name}: ros__parameters:' section")
+    applied = False
+    for section, values in sections:
+        if section_matches(section, fqn):
+            out.update(values)
+            applied = True
+    if require and not applied:
+        names = ', '.join(name for name, _ in sections)
+        raise ParameterError('--params', path, 'no ros__parameters section '
+                             f'applies to {fqn} (sections: {names})')
+    for name, value in out.items():
+        if value is None:
+            raise ParameterError(name, '', f'no value in {path}')
     return out
 
 
 def load_config(params_file: Optional[str] = None,
                 assignments: Iterable[str] = (),
-                extra_names: Iterable[str] = ()) -> SpindleConfig:
+                extra_names: Iterable[str] = (),
+                namespace: str = '/') -> SpindleConfig:
     """
     Build a :class:`SpindleConfig` from a parameter file and overrides.
 
@@ -93,6 +270,8 @@ def load_config(params_file: Optional[str] = None,
     extra_names : iterable of str
         Names that are not model parameters but are allowed in the file
         (the node's own parameters); they are ignored here.
+    namespace : str
+        The node's namespace: which sections of the file apply.
 
     Raises
     ------
@@ -102,7 +281,8 @@ def load_config(params_file: Optional[str] = None,
     """
     values: Dict[str, Any] = {}
     if params_file:
-        values.update(read_parameter_file(params_file))
+        values.update(read_parameter_file(params_file,
+                                          namespace=namespace))
     values.update(parse_assignments(assignments))
     known = all_fields()
     allowed_extra = set(extra_names)
@@ -140,9 +320,16 @@ def _yaml_value(value: Any) -> str:
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, float):
+        # a dot in the mantissa: YAML 1.1 readers (PyYAML) type 5e-06 as a
+        # string, rcl and YAML 1.2 as a float; 5.0e-06 is a float to all
         text = repr(value)
-        return text if ('.' in text or 'e' in text or 'n' in text) \
-            else text + '.0'
+        if not math.isfinite(value):
+            return {'inf': '.inf', '-inf': '-.inf'}.get(text, '.nan')
+        mantissa, e, exponent = text.partition('e')
+        if '.' not in mantissa:
+            mantissa += '.0'
+        return mantissa + e + exponent
     if isinstance(value, str):
-        return f"'{value}'"
+        # single-quoted YAML: a quote is written twice
+        return "'" + value.replace("'", "''") + "'"
     return str(value)
