@@ -1,0 +1,257 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ROS interface of the ``spindle_sim`` node: one table, used everywhere.
+
+Every topic, subscription and service the node creates is a row of
+:data:`TOPICS`, :data:`SUBSCRIPTIONS` or :data:`SERVICES`: its relative name,
+ROS type, QoS (reliability, durability and how the depth is chosen), frame
+and rate. The node creates its endpoints from these rows, the bag writer
+names its connections and offered QoS from them, the tests and benches
+subscribe to them, and ``doc/interface.md`` is generated from them
+(:func:`markdown_tables`). Change a row here and every one follows.
+
+This module does not import rclpy: the rows hold type *names*
+(``'sensor_msgs/msg/Imu'``); :func:`message_class` imports the class when
+a caller needs it.
+"""
+
+from dataclasses import dataclass
+import importlib
+import math
+from typing import Dict, Optional, Tuple
+
+#: accelerometer names, in the order of the vibration fields; the model's
+#: channels of each are ``<name>_ax`` and ``<name>_ay``
+SENSOR_NAMES: Tuple[str, ...] = ('rb1', 'rb2')
+
+#: simulated seconds of data each reliable data writer keeps: how far a
+#: subscriber may lag (a busy machine, a catch-up burst) without losing
+#: samples; 2 s is ~11 MB of messages at the defaults
+HISTORY_SECONDS = 2.0
+
+#: depth of the command subscriptions: a burst of commands while a tick
+#: catches up must be taken (and checked, and counted), not overwritten
+COMMAND_DEPTH = 100
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    """
+    One topic, subscription or service of the node.
+
+    Attributes
+    ----------
+    name : str
+        Relative name (resolved in the node's namespace), or absolute.
+    type : str
+        ROS 2 type name, ``package/msg/Name`` or ``package/srv/Name``.
+    content : str
+        What it carries, with units.
+    depth : str
+        How the QoS depth is chosen: ``'blocks'`` (HISTORY_SECONDS of
+        blocks, at least 10, at least one tick), ``'imu'`` (HISTORY_SECONDS
+        of Imu samples, at least 100, at least one tick), ``'commands'``
+        (COMMAND_DEPTH), or a number.
+    durability : str
+        ``'volatile'`` or ``'transient_local'``.
+    reliability : str
+        ``'reliable'`` (REP 2003: drivers publish reliable, so a subscriber
+        may choose reliable or best effort).
+    frame : str
+        ``header.frame_id`` after ``frame_prefix`` ('' when none).
+    rate : str
+        When it is published.
+    condition : str
+        Parameter that must be true for it to exist ('' when always).
+
+    """
+
+    name: str
+    type: str  # noqa: A003 - the ROS word for it
+    content: str
+    depth: object = 'blocks'
+    durability: str = 'volatile'
+    reliability: str = 'reliable'
+    frame: str = ''
+    rate: str = ''
+    condition: str = ''
+
+    @property
+    def transient_local(self) -> bool:
+        """Whether late joiners get the last message."""
+        return self.durability == 'transient_local'
+
+
+def _imu_topics() -> Tuple[Endpoint, ...]:
+    return tuple(Endpoint(
+        f'accel/{s}', 'sensor_msgs/msg/Imu',
+        f'accelerometer {s} after the anti-alias filter, one message per '
+        'sample; linear_acceleration x/y radial (m/s^2), orientation and '
+        'angular velocity unknown (covariance[0] = -1)',
+        depth='imu', frame=s, rate='imu_rate_hz') for s in SENSOR_NAMES)
+
+
+#: published topics, in the order the node creates them
+TOPICS: Tuple[Endpoint, ...] = (
+    Endpoint('vibration', 'sensor_msgs/msg/PointCloud2',
+             'every DAQ sample of every accelerometer, one point per '
+             'sample: t (float64, s since stamp), <sensor>_x, <sensor>_y '
+             '(float32, m/s^2), tacho (float32, 1 while the once-per-'
+             'revolution pulse is high)',
+             frame='spindle', rate='one per block'),
+    Endpoint('truth', 'sensor_msgs/msg/PointCloud2',
+             'ground truth at the DAQ rate: every model signal (SI units) '
+             'and the resync marker', frame='spindle', rate='one per block'),
+    Endpoint('joint_states', 'sensor_msgs/msg/JointState',
+             'motor and spindle: angle (rad), speed (rad/s), torque (N m) '
+             'at the last sample of the block', frame='spindle',
+             rate='one per block'),
+    Endpoint('mesh_force', 'geometry_msgs/msg/WrenchStamped',
+             'block-mean dynamic mesh force along the line of action (N, '
+             'force.x)', frame='mesh_line_of_action', rate='one per block'),
+) + _imu_topics() + (
+    Endpoint('diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
+             'run state, simulated time, real-time factor, lag, overruns, '
+             'rejected commands and parameters, numerical errors',
+             depth=10, rate='1 Hz (wall clock; simulated clock in bags)'),
+    Endpoint('fault_labels', 'diagnostic_msgs/msg/DiagnosticArray',
+             'one status per active fault: kind, location, severity, '
+             'onset, characteristic frequencies at the current speed',
+             depth=1, durability='transient_local',
+             rate='at start and whenever the labels change'),
+    Endpoint('/clock', 'rosgraph_msgs/msg/Clock',
+             'simulated time of the last sample of each block', depth=10,
+             rate='one per block', condition='publish_clock'),
+)
+
+#: subscriptions (commands)
+SUBSCRIPTIONS: Tuple[Endpoint, ...] = (
+    Endpoint('cmd/cutting', 'geometry_msgs/msg/Wrench',
+             'cutting forces at the tool (force.x tangential, force.y '
+             'normal, N) and torque about the spindle axis (torque.z, N m)',
+             depth='commands', rate='any'),
+    Endpoint('cmd/load_torque', 'std_msgs/msg/Float64',
+             'extra load torque on the spindle, N m', depth='commands',
+             rate='any'),
+)
+
+#: services
+SERVICES: Tuple[Endpoint, ...] = (
+    Endpoint('start', 'std_srvs/srv/Trigger',
+             'energise the motor (start-up transient)', depth=''),
+    Endpoint('stop', 'std_srvs/srv/Trigger',
+             'de-energise the motor (coast-down)', depth=''),
+    Endpoint('reset', 'std_srvs/srv/Trigger',
+             'back to rest, motor off, commands cleared; time runs on',
+             depth=''),
+)
+
+#: relative topic -> ROS type of every published topic
+TOPIC_TYPES: Dict[str, str] = {t.name: t.type for t in TOPICS}
+
+
+def topic(name: str) -> Endpoint:
+    """Return the row of a published topic by name."""
+    for row in TOPICS:
+        if row.name == name:
+            return row
+    raise KeyError(name)
+
+
+def topics(publish_clock: bool = False) -> Tuple[Endpoint, ...]:
+    """Return the published topics that exist with these parameters."""
+    return tuple(t for t in TOPICS
+                 if t.condition != 'publish_clock' or publish_clock)
+
+
+def history_depth(row: Endpoint, daq_rate_hz: float, imu_rate_hz: float,
+                  block_size: int, ticks: int = 1) -> int:
+    """
+    Return the QoS depth of a row for a configuration.
+
+    A reliable KEEP_LAST writer drops what a reader has not acknowledged
+    once its history is full, so the data streams keep HISTORY_SECONDS of
+    simulated time, and never less than what one timer tick emits
+    (``ticks`` blocks of ``block_size`` samples): a tick's burst of Imu
+    messages must fit whole (issue 12.5: a 65536-sample block is 4096 Imu
+    messages per sensor, more than 2 s at 1600 Hz holds).
+
+    Parameters
+    ----------
+    row : Endpoint
+        The topic.
+    daq_rate_hz, imu_rate_hz : float
+        Sample rates, Hz.
+    block_size : int
+        DAQ samples per block.
+    ticks : int
+        Blocks one timer tick may publish back to back.
+
+    """
+    if row.depth == 'blocks':
+        per_second = daq_rate_hz / block_size
+        return max(10, ticks, int(math.ceil(HISTORY_SECONDS * per_second)))
+    if row.depth == 'imu':
+        per_tick = int(math.ceil(ticks * block_size * imu_rate_hz /
+                                 daq_rate_hz)) + 1
+        return max(100, per_tick,
+                   int(math.ceil(HISTORY_SECONDS * imu_rate_hz)))
+    if row.depth == 'commands':
+        return COMMAND_DEPTH
+    return int(row.depth)
+
+
+def resolve(namespace: str, name: str) -> str:
+    """Return the absolute name of a relative topic in ``namespace``."""
+    if name.startswith('/'):
+        return name
+    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
+    return f'{ns}/{name}'
+
+
+def message_class(type_name: str):
+    """Import and return the class of ``package/msg/Name`` (or srv)."""
+    package, kind, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{package}.{kind}'), name)
+
+
+def frame_id(row: Endpoint, prefix: str = '') -> Optional[str]:
+    """Return the frame of a row with ``frame_prefix``, or None."""
+    return prefix + row.frame if row.frame else None
+
+
+def markdown_tables() -> str:
+    """Return the interface as Markdown tables (for doc/interface.md)."""
+    lines = ['| topic | type | QoS | frame | rate | content |',
+             '|---|---|---|---|---|---|']
+    for row in TOPICS:
+        depth = {'blocks': f'{HISTORY_SECONDS:g} s of blocks',
+                 'imu': f'{HISTORY_SECONDS:g} s of samples'}.get(
+            row.depth, str(row.depth))
+        qos = f'{row.reliability}, {row.durability}, depth {depth}'
+        cond = f' (when `{row.condition}`)' if row.condition else ''
+        frame = f'`<prefix>{row.frame}`' if row.frame else ''
+        lines.append(f'| `{row.name}`{cond} | `{row.type}` | {qos} | '
+                     f'{frame} | {row.rate} | {row.content} |')
+    lines += ['', '| subscription | type | QoS | content |',
+              '|---|---|---|---|']
+    for row in SUBSCRIPTIONS:
+        lines.append(f'| `{row.name}` | `{row.type}` | {row.reliability}, '
+                     f'depth {COMMAND_DEPTH} | {row.content} |')
+    lines += ['', '| service | type | what it does |', '|---|---|---|']
+    for row in SERVICES:
+        lines.append(f'| `{row.name}` | `{row.type}` | {row.content} |')
+    return '\n'.join(lines) + '\n'
