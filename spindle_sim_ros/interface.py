@@ -162,6 +162,59 @@ SERVICES: Tuple[Endpoint, ...] = (
 #: relative topic -> ROS type of every published topic
 TOPIC_TYPES: Dict[str, str] = {t.name: t.type for t in TOPICS}
 
+#: the key-values of the ``diagnostics`` status, in published order:
+#: ``(key, meaning with units)``; "last period" is the time since the
+#: previous diagnostics message (1 s of wall time)
+DIAGNOSTIC_KEYS: Tuple[Tuple[str, str], ...] = (
+    ('state', 'run state: stopped, run-up, steady or coast-down'),
+    ('sim_time_s', 'simulated time at the end of the last block, s'),
+    ('samples', 'DAQ samples simulated since the start'),
+    ('blocks', 'blocks published since the start'),
+    ('motor_on', 'whether the motor is energised (true/false)'),
+    ('motor_speed_rpm', 'motor speed at the last sample, rpm'),
+    ('spindle_speed_rpm', 'spindle speed at the last sample, rpm'),
+    ('mesh_frequency_hz', 'gear mesh frequency at the motor speed, Hz'),
+    ('real_time_factor', 'requested real-time factor (parameter)'),
+    ('achieved_real_time_factor',
+     'simulated seconds per wall second over the last period'),
+    ('overruns', 'blocks computed later than their tick allows, since the '
+     'start'),
+    ('max_lateness_ms', 'largest lateness of a block in the last period, '
+     'ms'),
+    ('rejected_commands', 'refused cmd/cutting and cmd/load_torque '
+     'messages, since the start'),
+    ('lag_s', 'how far the simulation is behind its wall-clock schedule, s'),
+    ('max_lag_s', 'the max_lag parameter: beyond this lag the node '
+     'resynchronises, s'),
+    ('resyncs', 'resynchronisations since the start'),
+    ('last_resync_sample', 'sample index at which the last resync '
+     'restarted the pace (0 before any)'),
+    ('last_resync_lag_s', 'lag abandoned by the last resync, s'),
+    ('rejected_parameters', 'refused parameter sets since the start (by '
+     'rclpy or by the model checks)'),
+    ('numerical_errors', 'divergences caught (model reset to rest), since '
+     'the start'),
+    ('load_torque_cmd_nm', 'load torque commanded on cmd/load_torque, N m'),
+    ('cutting_force_tangential_n', 'tangential force commanded on '
+     'cmd/cutting, N'),
+    ('cutting_force_normal_n', 'normal force commanded on cmd/cutting, N'),
+    ('cutting_torque_nm', 'cutting torque commanded on cmd/cutting, N m'),
+    ('daq_rate_hz', 'DAQ sample rate (sensor.daq_rate_hz), Hz'),
+    ('imu_rate_hz', 'Imu message rate per sensor (sensor.imu_rate_hz), Hz'),
+)
+
+
+def diagnostic_values(values: Dict[str, object]) -> Dict[str, object]:
+    """
+    Return diagnostics key-values in the order of :data:`DIAGNOSTIC_KEYS`.
+
+    Keys the table lacks come last (nothing is dropped: a test compares
+    the published keys with the table, which documents them).
+    """
+    known = [k for k, _ in DIAGNOSTIC_KEYS if k in values]
+    return {**{k: values[k] for k in known},
+            **{k: v for k, v in values.items() if k not in known}}
+
 
 def topic(name: str) -> Endpoint:
     """Return the row of a published topic by name."""
@@ -233,6 +286,13 @@ def frame_id(row: Endpoint, prefix: str = '') -> Optional[str]:
     return prefix + row.frame if row.frame else None
 
 
+def markdown_diagnostics() -> str:
+    """Return the diagnostics keys as a Markdown table (doc/interface.md)."""
+    lines = ['| key | meaning |', '|---|---|']
+    lines += [f'| `{key}` | {text} |' for key, text in DIAGNOSTIC_KEYS]
+    return '\n'.join(lines) + '\n'
+
+
 def markdown_tables() -> str:
     """Return the interface as Markdown tables (for doc/interface.md)."""
     lines = ['| topic | type | QoS | frame | rate | content |',
@@ -244,8 +304,9 @@ def markdown_tables() -> str:
         qos = f'{row.reliability}, {row.durability}, depth {depth}'
         cond = f' (when `{row.condition}`)' if row.condition else ''
         frame = f'`<prefix>{row.frame}`' if row.frame else ''
+        content = row.content.replace('<', '&lt;')  # not an HTML tag
         lines.append(f'| `{row.name}`{cond} | `{row.type}` | {qos} | '
-                     f'{frame} | {row.rate} | {row.content} |')
+                     f'{frame} | {row.rate} | {content} |')
     lines += ['', '| subscription | type | QoS | content |',
               '|---|---|---|---|']
     for row in SUBSCRIPTIONS:

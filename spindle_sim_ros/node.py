@@ -18,7 +18,7 @@ The ``spindle_sim`` node: a virtual spindle streaming in real time.
 The node is thin glue: ROS parameters -> :class:`SpindleConfig`, one
 ``model.advance`` of ``block_size`` samples per timer tick, and the block
 -> messages conversion of :mod:`spindle_sim_ros.messages`. Topic,
-parameter and service reference: README.md, "ROS interface".
+parameter and service reference: doc/interface.md.
 
 Timing. Sample ``i`` is at simulated time ``i / daq_rate_hz`` (t = 0 at
 node start); every header stamp is that simulated time, never the wall
@@ -57,6 +57,7 @@ from std_srvs.srv import Trigger
 
 from . import messages
 from .fault_topics import current_labels, label_array, LabelTracker
+from .interface import diagnostic_values
 from .model import Commands, NumericalError, ParameterError, \
     SpindleConfig, SpindleModel
 from .model.config_io import read_parameter_file
@@ -695,7 +696,8 @@ class SpindleSimNode(Node):
         }
         status = messages.diagnostic_status(
             f'{self.get_fully_qualified_name()}: simulation',
-            self.params.hardware_id, level, message, values)
+            self.params.hardware_id, level, message,
+            diagnostic_values(values))
         self.diag_pub.publish(messages.diagnostic_array(
             messages.index_to_time(self.state.sample_index, rate), [status]))
 
