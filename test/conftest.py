@@ -23,28 +23,38 @@ process id), so concurrent runs do not see each other. It also puts the
 repository root on ``sys.path``, so ``import spindle_sim_ros`` finds the
 source tree.
 
+Starting and probing nodes is :mod:`spindle_sim_ros.harness` (shared with
+``bench/``); the fixtures below wrap it so that a test never leaves a
+process or an rclpy context behind.
+
 Fixtures
 --------
 colcon_install
     Builds the package the ROS way (``colcon build``) once per session into
     a temporary directory and returns the install base.
+sim_exe
+    ``(executable, environment)`` of the installed ``sim``: what ``ros2
+    run spindle_sim_ros sim`` runs after ``source install/setup.bash``.
+start_sim
+    Factory: ``start_sim(*ros_args, name='sim', extra_env=None)`` starts
+    the installed ``sim`` (a :class:`~spindle_sim_ros.harness.NodeProcess`
+    logging to ``<tmp_path>/<name>.log``); every process still running
+    at the end of the test is killed.
+make_probe
+    Factory: ``make_probe(namespace='', topics=None, **kw)`` returns a
+    :class:`~spindle_sim_ros.harness.probe.StreamChecker`; closed at the
+    end of the test.
 
-Running an installed executable
--------------------------------
-Without a ROS installation, sourcing ``<install>/setup.bash`` (or
-``local_setup.sh``) works, since colcon generates it, and sets
-``PYTHONPATH``, ``AMENT_PREFIX_PATH`` and ``COLCON_PREFIX_PATH``.
-:func:`installed_env` builds the same environment without a shell::
+Running an installed executable by hand
+---------------------------------------
+Without a ROS installation, sourcing ``<install>/setup.bash`` works, since
+colcon generates it, and sets ``PYTHONPATH``, ``AMENT_PREFIX_PATH`` and
+``COLCON_PREFIX_PATH``; :func:`installed_env` builds the same environment
+without a shell::
 
     def test_something(colcon_install):
-        exe = os.path.join(colcon_install, 'spindle_sim_ros', 'lib',
-                           'spindle_sim_ros', 'sim')
+        exe = installed_executable(colcon_install, 'sim')
         subprocess.run([exe], env=installed_env(colcon_install), ...)
-
-The console scripts' shebang is the interpreter that ran colcon (this
-suite's), so they find rclpy and numpy there; ``PYTHONPATH`` must hold
-``<install>/spindle_sim_ros/lib/python3.X/site-packages`` for the package
-and its entry-point metadata.
 """
 
 import os
@@ -55,74 +65,17 @@ import sys
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PACKAGE = 'spindle_sim_ros'
-
-
-def _pin_ros_network(environ):
-    """Keep DDS on loopback and choose this run's domain id."""
-    environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    environ.pop('ROS_STATIC_PEERS', None)
-    if not environ.get('ROS_DOMAIN_ID'):
-        environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
-
-
-_pin_ros_network(os.environ)
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
+from spindle_sim_ros.harness.process import (  # noqa: E402
+    installed_env, installed_executable, NodeProcess, PACKAGE,
+    pin_ros_network, site_packages)
 
-def site_packages(install_dir):
-    """
-    Return the installed package's ``site-packages`` directory.
+pin_ros_network(os.environ)
 
-    Parameters
-    ----------
-    install_dir : str
-        colcon install base (the directory holding ``setup.bash``).
-
-    Returns
-    -------
-    str
-        ``<install_dir>/spindle_sim_ros/lib/python3.X/site-packages``.
-
-    """
-    version = f'python{sys.version_info.major}.{sys.version_info.minor}'
-    return os.path.join(install_dir, PACKAGE, 'lib', version,
-                        'site-packages')
-
-
-def installed_env(install_dir, base=None):
-    """
-    Return the environment ``source <install_dir>/setup.bash`` would give.
-
-    Parameters
-    ----------
-    install_dir : str
-        colcon install base.
-    base : dict, optional
-        Environment to extend (default: a copy of ``os.environ``, which
-        already has the loopback/domain settings of this module).
-
-    Returns
-    -------
-    dict
-        ``base`` with ``PYTHONPATH``, ``AMENT_PREFIX_PATH`` and
-        ``COLCON_PREFIX_PATH`` prefixed by the install, and the ROS network
-        pinned to loopback.
-
-    """
-    env = dict(os.environ if base is None else base)
-
-    def prepend(name, value):
-        old = env.get(name)
-        env[name] = value + (os.pathsep + old if old else '')
-
-    prepend('PYTHONPATH', site_packages(install_dir))
-    prepend('AMENT_PREFIX_PATH', os.path.join(install_dir, PACKAGE))
-    prepend('COLCON_PREFIX_PATH', install_dir)
-    _pin_ros_network(env)
-    env['PYTHONUNBUFFERED'] = '1'
-    return env
+__all__ = ['installed_env', 'installed_executable', 'PACKAGE', 'ROOT',
+           'site_packages']
 
 
 def _colcon_command():
@@ -171,3 +124,45 @@ def colcon_install(tmp_path_factory):
         pytest.fail('colcon build failed:\n' + result.stdout[-4000:]
                     + result.stderr[-4000:])
     return str(install)
+
+
+@pytest.fixture(scope='session')
+def sim_exe(colcon_install):
+    """Return (path of the installed sim executable, its environment)."""
+    exe = installed_executable(colcon_install, 'sim')
+    assert os.access(exe, os.X_OK), exe
+    return exe, installed_env(colcon_install)
+
+
+@pytest.fixture
+def start_sim(sim_exe, tmp_path):
+    """Return a factory that starts the installed sim; kill leftovers."""
+    started = []
+
+    def start(*ros_args, name='sim', extra_env=None):
+        exe, env = sim_exe
+        node = NodeProcess(list(ros_args), env, exe=exe,
+                           log=str(tmp_path / f'{name}.log'),
+                           extra_env=extra_env)
+        started.append(node)
+        return node
+
+    yield start
+    for node in started:
+        node.kill()
+
+
+@pytest.fixture
+def make_probe():
+    """Return a factory of StreamCheckers, each closed after the test."""
+    from spindle_sim_ros.harness.probe import StreamChecker
+    made = []
+
+    def make(namespace='', topics=None, **kw):
+        probe = StreamChecker(namespace, topics, **kw)
+        made.append(probe)
+        return probe
+
+    yield make
+    for probe in made:
+        probe.close()
