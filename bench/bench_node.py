@@ -41,64 +41,33 @@ import argparse
 import json
 import os
 import signal
-import subprocess
 import sys
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 
-SUBSCRIBER = r"""
-import sys, rclpy
-from rclpy.node import Node
-from rclpy.qos import QoSProfile
-from sensor_msgs.msg import Imu, PointCloud2
-rclpy.init()
-node = Node('bench_subscriber')
-qos = QoSProfile(depth=1000)
-for topic, kind in (('vibration', PointCloud2), ('truth', PointCloud2),
-                    ('accel/rb1', Imu), ('accel/rb2', Imu)):
-    # raw: take the serialized bytes, as a logger or bag writer would
-    node.create_subscription(kind, topic, lambda m: None, qos, raw=True)
-try:
-    rclpy.spin(node)
-except BaseException:
-    pass
-"""
-
-
-def environment():
-    """Return the environment of the benchmark's processes."""
-    env = dict(os.environ)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 80))
-    env['PYTHONPATH'] = ROOT + (os.pathsep + env['PYTHONPATH']
-                                if env.get('PYTHONPATH') else '')
-    return env
+from spindle_sim_ros.harness import NodeProcess, pin_this_process  # noqa
+from spindle_sim_ros.harness import ros_environment  # noqa: E402
+from spindle_sim_ros.harness.probe import StreamChecker  # noqa: E402
 
 
 def start_node(env, ns='', *params):
-    """Start one node; return its Popen."""
-    cmd = [sys.executable, '-m', 'spindle_sim_ros.node', '--ros-args',
-           '-p', 'status_period:=0.0']
+    """Start one node from this tree, status lines off."""
+    args = ['-p', 'status_period:=0.0']
     if ns:
-        cmd += ['-r', f'__ns:={ns}']
+        args += ['-r', f'__ns:={ns}']
     for p in params:
-        cmd += ['-p', p]
-    return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+        args += ['-p', p]
+    return NodeProcess(args, env)
 
 
-def stop(procs):
-    """Stop processes with SIGINT, then kill what is left."""
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-    for p in procs:
-        try:
-            p.wait(10)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
+def stop(nodes):
+    """Stop processes with SIGINT (all signalled first), kill what is left."""
+    for node in nodes:
+        if node.alive():
+            node.proc.send_signal(signal.SIGINT)
+    for node in nodes:
+        node.stop()
 
 
 def cpu_times():
@@ -108,60 +77,14 @@ def cpu_times():
     return sum(values[:8]), values[7]
 
 
-def cpu_seconds(pid):
-    """Return user + system CPU time of a process, s."""
-    with open(f'/proc/{pid}/stat') as f:
-        fields = f.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
-
-
-class DiagnosticsProbe:
-    """Reads the diagnostics of nodes in the given namespaces."""
-
-    def __init__(self, namespaces):
-        import rclpy
-        from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
-        self.rclpy = rclpy
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = Node('bench_probe', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.last = dict.fromkeys(namespaces)
-        for ns in namespaces:
-            self.node.create_subscription(
-                DiagnosticArray, f'{ns}/diagnostics',
-                self._store(ns), 10)
-
-    def _store(self, ns):
-        def cb(msg):
-            values = {kv.key: kv.value for kv in msg.status[0].values}
-            self.last[ns] = (time.monotonic(), float(values['sim_time_s']),
-                             int(values['overruns']), int(values['blocks']))
-        return cb
-
-    def spin(self, seconds):
-        """Spin for ``seconds`` of wall time."""
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def wait_all(self, timeout):
-        """Spin until every node has reported; return whether they did."""
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if all(v is not None for v in self.last.values()):
-                return True
-            self.executor.spin_once(timeout_sec=0.05)
-        return False
-
-    def close(self):
-        """Shut the probe down."""
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.rclpy.shutdown(context=self.context)
+def _last(probe, ns):
+    """Return (arrival, sim time, overruns, blocks) of ns's newest status."""
+    for d in reversed(probe.diagnostics):
+        if d.topic == f'{ns}/diagnostics':
+            v = d.values
+            return (d.time, float(v['sim_time_s']), int(v['overruns']),
+                    int(v['blocks']))
+    return None
 
 
 def measure(env, namespaces, params, warmup, window):
@@ -172,12 +95,14 @@ def measure(env, namespaces, params, warmup, window):
     messages ``window`` seconds apart, after ``warmup`` seconds.
     """
     procs = [start_node(env, ns, *params) for ns in namespaces]
-    probe = DiagnosticsProbe(namespaces)
+    probe = StreamChecker(topics=[f'{ns}/diagnostics' for ns in namespaces],
+                          name='bench_probe')
     try:
-        if not probe.wait_all(30.0):
+        if not probe.spin(30.0, until=lambda: all(
+                _last(probe, ns) for ns in namespaces)):
             return None
         probe.spin(warmup)
-        first = dict(probe.last)
+        first = {ns: _last(probe, ns) for ns in namespaces}
         total0, steal0 = cpu_times()
         probe.spin(window)
         total1, steal1 = cpu_times()
@@ -186,7 +111,7 @@ def measure(env, namespaces, params, warmup, window):
         measure.steal = (steal1 - steal0) / max(total1 - total0, 1)
         out = {}
         for ns in namespaces:
-            (w0, s0, o0, b0), (w1, s1, o1, b1) = first[ns], probe.last[ns]
+            (w0, s0, o0, b0), (w1, s1, o1, b1) = first[ns], _last(probe, ns)
             out[ns] = ((s1 - s0) / (w1 - w0) if w1 > w0 else 0.0, o1 - o0,
                        b1 - b0)
         return out
@@ -198,17 +123,16 @@ def measure(env, namespaces, params, warmup, window):
 def bench_cpu(env, warmup=3.0, window=5.0):
     """Return the CPU use of one real-time node, fraction of one core."""
     node = start_node(env)
-    sub = subprocess.Popen([sys.executable, '-c', SUBSCRIBER], env=env,
-                           stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL)
+    # a subscriber process taking every data stream, as a logger would
+    sink = NodeProcess(env=env, module='spindle_sim_ros.harness.sink')
     try:
         time.sleep(warmup)
-        c0, t0 = cpu_seconds(node.pid), time.monotonic()
+        c0, t0 = node.cpu_seconds(), time.monotonic()
         time.sleep(window)
-        c1, t1 = cpu_seconds(node.pid), time.monotonic()
+        c1, t1 = node.cpu_seconds(), time.monotonic()
         return (c1 - c0) / (t1 - t0)
     finally:
-        stop([node, sub])
+        stop([node, sink])
 
 
 def sustained(achieved, requested, overruns, blocks):
@@ -276,7 +200,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--json', action='store_true', help='print JSON')
     args = parser.parse_args(argv)
-    env = environment()
+    env = ros_environment()
+    pin_this_process(env)
     cpu = bench_cpu(env)
     rtf_clean, rtf_kept, rtf_rows = bench_rtf(env)
     many_clean, many_kept, many_rows = bench_many(env)

@@ -31,37 +31,38 @@ Usage::
 
 import argparse
 import json
+import os
 import random
 import signal
 import statistics
 import sys
 
-try:
-    import streamcheck
-except ImportError:  # imported as bench.shutdown (from the tests)
-    from bench import streamcheck
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
+
+from spindle_sim_ros.harness import NodeProcess, pin_this_process  # noqa
+from spindle_sim_ros.harness import ros_environment  # noqa: E402
+from spindle_sim_ros.harness.probe import StreamChecker  # noqa: E402
 
 
 def run(runs=5, factors=(1.0, 50.0), env=None, exe=None):
     """Return ``[{signal, rtf, codes, median_s, max_s}]``."""
-    env = env or streamcheck.ros_environment()
-    streamcheck.pin_this_process(env)
+    env = env or ros_environment()
+    pin_this_process(env)
     rows = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         for rtf in factors:
             codes, times = [], []
             for _ in range(runs):
-                node = streamcheck.NodeProcess(
+                node = NodeProcess(
                     ['-p', 'status_period:=0.0', '-p',
                      f'real_time_factor:={rtf}'], env, exe=exe)
-                checker = streamcheck.StreamChecker(topics=('diagnostics',))
+                checker = StreamChecker(topics=('diagnostics',))
                 try:
                     checker.spin(60.0, until=lambda: checker.diagnostics)
                     checker.spin(random.uniform(0.0, 0.04))
                     code, seconds = node.stop(sig, timeout=10.0)
                 finally:
-                    if node.alive():
-                        node.stop(signal.SIGKILL)
+                    node.kill()
                     checker.close()
                 codes.append(code)
                 times.append(seconds)

@@ -17,7 +17,7 @@ Reliability (issue 6): soak, overload, hostile input, numerical guard, shutdown.
 
 The short versions of ``bench/soak.py`` and ``bench/overload.py``. Node
 tests run the colcon-installed ``sim`` in its own process; a
-:class:`bench.streamcheck.StreamChecker` in this process takes every
+:class:`spindle_sim_ros.harness.probe.StreamChecker` in this process takes every
 message and checks that every sample arrives exactly once, in order, and
 that every published number is finite. Wall time, about 5 minutes on two
 cores: soak 2 min, overload ~45 s, hostile input ~60 s, shutdown ~25 s,
@@ -31,7 +31,6 @@ import signal
 import subprocess
 import time
 
-from bench import overload, soak, streamcheck
 from conftest import installed_env
 from geometry_msgs.msg import Wrench
 from hypothesis import given, HealthCheck, settings
@@ -42,6 +41,9 @@ from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters, \
     SetParametersAtomically
+from spindle_sim_ros.harness import Contiguity, diag_float
+from spindle_sim_ros.harness.experiments import overload, soak
+from spindle_sim_ros.harness.probe import StreamChecker
 from spindle_sim_ros.model import Commands, NumericalError, ParameterError, \
     SpindleConfig, SpindleModel
 from spindle_sim_ros.model import kernel
@@ -56,21 +58,13 @@ RATE = SpindleConfig().sensor.daq_rate_hz
 RPM = 60.0 / (2.0 * math.pi)
 
 
-@pytest.fixture(scope='module')
-def sim_exe(colcon_install):
-    """Return (installed sim executable, its environment)."""
-    exe = f'{colcon_install}/spindle_sim_ros/lib/spindle_sim_ros/sim'
-    return exe, installed_env(colcon_install)
-
-
-def start(sim_exe, tmp_path, *ros_args, name='sim', extra_env=None):
-    """Start the installed sim with ``--ros-args ros_args``."""
-    exe, env = sim_exe
-    streamcheck.pin_this_process(env)
-    return streamcheck.NodeProcess(['-p', 'status_period:=0.0', *ros_args],
-                                   env, exe=exe,
-                                   log=str(tmp_path / f'{name}.log'),
-                                   extra_env=extra_env)
+@pytest.fixture
+def start(start_sim):
+    """Return a factory: the installed sim, status lines off."""
+    def run(*ros_args, name='sim', extra_env=None):
+        return start_sim('-p', 'status_period:=0.0', *ros_args, name=name,
+                         extra_env=extra_env)
+    return run
 
 
 def assert_clean(checker):
@@ -92,8 +86,8 @@ SOAK_WARMUP = 30.0
 @pytest.mark.slow
 def test_soak_two_minutes(sim_exe, tmp_path):
     exe, env = sim_exe
-    res = soak.run(SOAK_SECONDS, warmup=SOAK_WARMUP, env=env, exe=exe,
-                   log=str(tmp_path / 'soak.log'))
+    res = soak(SOAK_SECONDS, warmup=SOAK_WARMUP, env=env, exe=exe,
+               log=str(tmp_path / 'soak.log'))
     print(json.dumps(res, indent=1))  # the figures, with pytest -s
     assert res['samples_missing'] == 0 and res['samples_repeated'] == 0, \
         res['events']
@@ -111,12 +105,11 @@ def test_soak_two_minutes(sim_exe, tmp_path):
 
 @pytest.mark.parametrize('rtf', [1.0, 50.0])
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
-def test_signal_stops_the_node_within_one_second(sim_exe, tmp_path, sig,
-                                                 rtf):
+def test_signal_stops_the_node_within_one_second(start, sig, rtf):
     # rtf 50: the node is always catching up (blocks back to back), the
     # hardest moment to be interrupted
-    node = start(sim_exe, tmp_path, '-p', f'real_time_factor:={rtf}')
-    checker = streamcheck.StreamChecker(topics=('diagnostics',))
+    node = start('-p', f'real_time_factor:={rtf}')
+    checker = StreamChecker(topics=('diagnostics',))
     try:
         assert checker.spin(60.0, until=lambda: len(checker.diagnostics) >= 2)
         code, seconds = node.stop(sig, timeout=10.0)
@@ -435,13 +428,13 @@ class Hostile:
 
 
 def _diag(checker, key):
-    return streamcheck.diag_float(checker.last_diagnostics(), key)
+    return diag_float(checker.last_diagnostics(), key)
 
 
 @pytest.mark.slow
-def test_hostile_commands_and_parameters(sim_exe, tmp_path):
-    node = start(sim_exe, tmp_path, '-p', 'real_time_factor:=1.5')
-    checker = streamcheck.StreamChecker()
+def test_hostile_commands_and_parameters(start):
+    node = start('-p', 'real_time_factor:=1.5')
+    checker = StreamChecker()
     try:
         assert checker.wait_for_data(60.0)
         hostile = Hostile(checker)
@@ -545,10 +538,10 @@ def test_overload_reported_caught_up_and_resynchronised(sim_exe, tmp_path):
     # phase 1 may not resynchronise (max_lag 60 s); phase 2 must (2 s). The
     # node runs at nice 19 so that two busy loops per core starve it on any
     # machine; every busy loop ends by itself after its time
-    res = overload.run(load_seconds=10.0, nice=19, catch_up_bound=30.0,
-                       max_lag=2.0, resync_load_seconds=6.0, env=env,
-                       exe=exe, ros_args=['-p', 'max_lag:=60.0'],
-                       log=str(tmp_path / 'overload.log'))
+    res = overload(load_seconds=10.0, nice=19, catch_up_bound=30.0,
+                   max_lag=2.0, resync_load_seconds=6.0, env=env, exe=exe,
+                   ros_args=['-p', 'max_lag:=60.0'],
+                   log=str(tmp_path / 'overload.log'))
     print(json.dumps(res, indent=1))
     # fell behind and said so, with the lag
     assert res['achieved_rtf_during_load'] < 0.9
@@ -575,12 +568,12 @@ def test_overload_reported_caught_up_and_resynchronised(sim_exe, tmp_path):
 POISON_AT = 8.0  # s of simulated time
 
 
-def test_diverged_state_reports_error_resets_and_goes_on(sim_exe, tmp_path):
+def test_diverged_state_reports_error_resets_and_goes_on(start):
     # the test-only hook overwrites the state with NaN at t = 8 s (4 s of
     # wall time), as a diverging integration would
-    node = start(sim_exe, tmp_path, '-p', 'real_time_factor:=2.0',
+    node = start('-p', 'real_time_factor:=2.0',
                  extra_env={POISON_ENV: str(POISON_AT)})
-    checker = streamcheck.StreamChecker()
+    checker = StreamChecker()
     try:
         assert checker.wait_for_data(60.0)
         # diagnostics are volatile: be subscribed before the ERROR comes
@@ -592,7 +585,7 @@ def test_diverged_state_reports_error_resets_and_goes_on(sim_exe, tmp_path):
         assert checker.spin(30.0, until=error_seen)
         error = next(d for d in checker.diagnostics if d[1] == 'ERROR')
         assert 'diverged' in error[2] and 'reset' in error[2]
-        assert streamcheck.diag_float(error[3], 'numerical_errors') == 1
+        assert diag_float(error[3], 'numerical_errors') == 1
         # it goes on: at rest with the motor off, then a start runs it up
         t0 = checker.sim_time()
         assert checker.spin(20.0, until=lambda: checker.sim_time() > t0 + 1)
@@ -648,8 +641,7 @@ def test_interrupted_batch_bag_holds_every_message(colcon_install, tmp_path,
     assert seconds < 5.0  # stops at the next block and closes the bag
     summary = json.loads(out)
     assert summary['interrupted']
-    counts, vib, truth = {}, streamcheck.Contiguity(), \
-        streamcheck.Contiguity()
+    counts, vib, truth = {}, Contiguity(), Contiguity()
     with AnyReader([Path(bag)]) as reader:
         for conn, _, raw in reader.messages():
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
