@@ -142,10 +142,6 @@ def test_pinion_tooth_fault_sidebands_appear_and_grow(kind):
     # growing with severity at every one of them
     assert np.all(levels[1] > 100.0 * levels[0].max())
     assert np.all(np.diff(levels[1:], axis=0) > 0.0)
-    GROWTH[kind] = levels[1:, 1] / mesh
-
-
-GROWTH = {}
 
 
 def test_wheel_tooth_fault_sidebands_at_wheel_frequency():
@@ -195,7 +191,6 @@ def test_outer_race_spall_envelope_peaks_at_bpfo():
     bpfo = labels[0]['characteristic_frequency_hz']
     freq, env = envelope_spectrum(sig['rb1_ay'])
     f_peak, a_peak = _peak(freq, env, 0.5 * bpfo, 1.5 * bpfo)
-    ERRORS['bpfo'] = abs(f_peak / bpfo - 1.0)
     # 1 Hz bins: the peak bin is within 0.5 Hz of BPFO = 85.6 Hz (0.6 %)
     assert f_peak == pytest.approx(bpfo, rel=0.02)
     # its harmonics: the impacts are short
@@ -203,9 +198,6 @@ def test_outer_race_spall_envelope_peaks_at_bpfo():
     # healthy: no such line, the envelope there is 100x weaker
     freq_h, env_h = envelope_spectrum(steady()[1]['rb1_ay'])
     assert line(freq_h, env_h, bpfo, 2.0) < 0.01 * a_peak
-
-
-ERRORS = {}
 
 
 def test_inner_race_spall_envelope_peaks_at_bpfi_with_shaft_sidebands():
@@ -216,7 +208,6 @@ def test_inner_race_spall_envelope_peaks_at_bpfi_with_shaft_sidebands():
     bpfi, fs = freqs['bpfi'], freqs['shaft']
     freq, env = envelope_spectrum(sig['rb1_ay'])
     f_peak, a_peak = _peak(freq, env, bpfi - 10.0, bpfi + 10.0)
-    ERRORS['bpfi'] = abs(f_peak / bpfi - 1.0)
     assert f_peak == pytest.approx(bpfi, rel=0.02)
     # the spall turns with the shaft through the load zone: amplitude
     # modulation at f_shaft, sidebands at BPFI +/- f_shaft (and f_shaft)
@@ -442,11 +433,6 @@ def test_labels_follow_a_run_time_change():
                              state.motor_speed)
     assert label['kind'] == 'inner' and label['location'] == 'rb1'
     assert block['spall_force'].max() > 0.0
-
-
-def test_report_numbers():
-    """Print the measured numbers (run with -s)."""
-    print('BPFO/BPFI peak errors:', ERRORS, 'sideband growth:', GROWTH)
 
 
 def test_scenario_switches_faults_on_and_labels_follow():

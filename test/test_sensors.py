@@ -64,7 +64,6 @@ def test_noise_psd_matches_the_density(rate):
     freq, psd = scipy.signal.welch(readings, fs=rate, nperseg=1024, axis=0)
     band = (freq > 0.02 * rate) & (freq < 0.45 * rate)
     level = np.sqrt(np.mean(psd[band], axis=0))
-    PSD_ERROR[rate] = float(np.max(np.abs(level / density - 1.0)))
     # 8 s of noise, ~200-400 averaged segments: the estimate scatters by
     # well under 1 %, so 10 % is the requirement itself
     assert level == pytest.approx([density, density], rel=0.1)
@@ -72,9 +71,6 @@ def test_noise_psd_matches_the_density(rate):
     for part in np.array_split(np.flatnonzero(band), 3):
         assert np.sqrt(psd[part].mean(axis=0)) == pytest.approx(
             [density, density], rel=0.1)
-
-
-PSD_ERROR = {}
 
 
 def test_clipping_at_the_configured_range():
@@ -161,8 +157,3 @@ def test_tachometer_once_per_revolution(shaft):
     falling = pulse_times(1.0 - pulse, RATE, block.t0)
     widths = falling[falling > times[0]][:len(times) - 1] - times[:-1]
     assert widths == pytest.approx(period * 20.0 / 360.0, abs=1.5 / RATE)
-
-
-def test_report_numbers():
-    """Print the measured PSD errors (run with -s)."""
-    print('noise density error:', PSD_ERROR)
