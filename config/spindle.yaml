@@ -1,5 +1,5 @@
 # spindle_sim_ros parameters: every model parameter with its
-# default. Units and ranges: README.md, or the parameter
+# default. Units and ranges: doc/interface.md, or the parameter
 # descriptors (ros2 param describe /spindle_sim <name>).
 /**:
   ros__parameters:

@@ -16,7 +16,7 @@
 Model blocks to ROS messages, shared by the node and the bag writer.
 
 :class:`BlockEncoder` turns each :class:`~spindle_sim_ros.model.Block` into
-the messages of design.md section 4 (``vibration``, ``truth``,
+the messages of doc/interface.md (``vibration``, ``truth``,
 ``accel/<sensor>``, ``joint_states``, ``mesh_force``). It needs no node:
 the ``sim`` node publishes what it returns, and an offline writer can
 serialize the same messages into a rosbag.

@@ -55,7 +55,7 @@ def smoothed_rpm(run):
 
 @pytest.mark.parametrize('index', range(1, 8))
 def test_table3_eigenfrequencies(model, index):
-    """Table 3: F2-F7 within 5 %, F8 within 12 % (design.md section 3)."""
+    """Table 3: F2-F7 within 5 %, F8 within 12 % (doc/model.md)."""
     f = eigenfrequencies(model.structure)
     tolerance = 0.12 if index == 7 else 0.05
     assert f[index] == pytest.approx(TABLE3_HZ[index], rel=tolerance)
@@ -205,7 +205,7 @@ def test_fig10_eigenfrequencies_f2_f5_visible(paper_run, model, mode):
 
 
 def test_outputs_finite_and_named(paper_run):
-    """Every signal of design.md section 5 is present and finite."""
+    """Every signal of doc/recording.md (Signals) is present and finite."""
     for name in ('t', 'motor_speed', 'spindle_speed', 'motor_angle',
                  'spindle_angle', 'motor_torque', 'load_torque',
                  'mesh_stiffness', 'mesh_force', 'transmission_error',

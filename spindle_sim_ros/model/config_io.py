@@ -299,7 +299,7 @@ def dump_parameter_file(config: SpindleConfig,
                         extra: Optional[Dict[str, Any]] = None) -> str:
     """Return the text of a parameter file holding every value of config."""
     lines = ['# spindle_sim_ros parameters: every model parameter with its',
-             '# default. Units and ranges: README.md, or the parameter',
+             '# default. Units and ranges: doc/interface.md, or the parameter',
              '# descriptors (ros2 param describe /spindle_sim <name>).',
              '/**:', '  ros__parameters:']
     for name, value in (extra or {}).items():

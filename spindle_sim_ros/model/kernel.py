@@ -20,7 +20,7 @@ written once as plain Python (``*_py``, the reference twin, which a test
 runs against the compiled one) and compiled with ``numba.njit`` when numba
 imports; without numba the twins are used, about 100 times slower.
 
-Formulation (see README, "Model"): the rigid rotation of the drive follows
+Formulation (see doc/model.md): the rigid rotation of the drive follows
 eq. 22 with the equivalent inertia J, integrated once per DAQ sample with
 the acceleration linear in time over the sample and a fixed number of
 fixed-point iterations for the speed-dependent torques; the mesh phase is

@@ -1,0 +1,176 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Regenerate the tables of ``doc/interface.md`` that restate the code.
+
+Each table sits between two marker comments and is rewritten from its one
+definition; the prose around it is left as it is:
+
+- ``topics``: topics, subscriptions and services, from
+  :func:`spindle_sim_ros.interface.markdown_tables`;
+- ``parameters``: every node and model parameter (name, type, default,
+  units, range, whether ``ros2 param set`` may change it at run time,
+  description), from :func:`spindle_sim_ros.node_params.node_fields` and
+  :func:`spindle_sim_ros.model.params.all_fields`;
+- ``diagnostics``: the key-values of the ``diagnostics`` status, from
+  :data:`spindle_sim_ros.interface.DIAGNOSTIC_KEYS`.
+
+Usage::
+
+    python scripts/gen_docs.py            # rewrite doc/interface.md
+    python scripts/gen_docs.py --check    # exit 1 if a table is stale
+    python scripts/gen_docs.py --stdout   # print, write nothing
+
+``test/test_docs.py`` fails when the committed file is stale.
+"""
+
+import argparse
+import os
+import re
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DOC_PATH = os.path.join(ROOT, 'doc', 'interface.md')
+
+BEGIN = '<!-- BEGIN GENERATED {name}: scripts/gen_docs.py, do not edit -->'
+END = '<!-- END GENERATED {name} -->'
+
+
+def _cell(text) -> str:
+    # a table cell: no column breaks, and '<sensor>' is text, not a tag
+    return str(text).replace('|', '\\|').replace('<', '&lt;')
+
+
+def _default(info) -> str:
+    value = info.default
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, str):
+        return f"'{value}'"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def _range(info) -> str:
+    if info.choices:
+        return ', '.join(f'`{c}`' for c in info.choices)
+    if info.type in (bool, str) or info.lo is None:
+        return ''
+    left = '(' if info.lo_open else '['
+    return f'{left}{info.lo:g}, {info.hi:g}]'
+
+
+def parameter_table(infos) -> str:
+    """Return one Markdown table of parameter descriptors."""
+    lines = ['| parameter | type | default | units | range | run time | '
+             'description |', '|---|---|---|---|---|---|---|']
+    for info in infos:
+        lines.append(
+            f'| `{info.name}` | {info.type.__name__} | {_default(info)} | '
+            f'{_cell(info.units)} | {_range(info)} | '
+            f'{"yes" if info.runtime else "no"} | '
+            f'{_cell(info.description)} |')
+    return '\n'.join(lines) + '\n'
+
+
+def parameters() -> str:
+    """Return the node's and the model's parameter tables."""
+    from spindle_sim_ros.model.params import all_fields
+    from spindle_sim_ros.node_params import node_fields
+    parts = ['Node parameters (`spindle_sim_ros/node_params.py`):\n\n'
+             + parameter_table(node_fields().values())]
+    groups = {}
+    for info in all_fields().values():
+        groups.setdefault(info.name.split('.', 1)[0], []).append(info)
+    for component, infos in groups.items():
+        parts.append(f'Model parameters `{component}.*`:\n\n'
+                     + parameter_table(infos))
+    return '\n'.join(parts)
+
+
+def blocks():
+    """Return ``{name: generated text}`` of every generated table."""
+    from spindle_sim_ros import interface
+    return {'topics': interface.markdown_tables(),
+            'parameters': parameters(),
+            'diagnostics': interface.markdown_diagnostics()}
+
+
+def render(text: str, generated=None) -> str:
+    """
+    Return ``text`` with every generated block rewritten.
+
+    Raises
+    ------
+    ValueError
+        When a block's markers are missing.
+
+    """
+    for name, body in (generated or blocks()).items():
+        begin, end = BEGIN.format(name=name), END.format(name=name)
+        pattern = re.compile(re.escape(begin) + r'\n.*?' + re.escape(end),
+                             re.S)
+        if not pattern.search(text):
+            raise ValueError(f'{DOC_PATH}: no markers for the {name} table '
+                             f'({begin} ... {end})')
+        text = pattern.sub(lambda m: f'{begin}\n{body}{end}', text)
+    return text
+
+
+def generate() -> str:
+    """Return the text doc/interface.md should have."""
+    with open(DOC_PATH, encoding='utf-8') as f:
+        return render(f.read())
+
+
+def main(argv=None) -> int:
+    """
+    Write, check or print doc/interface.md.
+
+    Returns
+    -------
+    int
+        0 on success, 1 when ``--check`` finds a table stale.
+
+    """
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument('--check', action='store_true',
+                       help='only compare with the committed file')
+    group.add_argument('--stdout', action='store_true',
+                       help='print the file instead of writing it')
+    args = parser.parse_args(argv)
+    with open(DOC_PATH, encoding='utf-8') as f:
+        current = f.read()
+    text = render(current)
+    if args.stdout:
+        sys.stdout.write(text)
+        return 0
+    if args.check:
+        if current != text:
+            print(f'{DOC_PATH} is stale: run python scripts/gen_docs.py',
+                  file=sys.stderr)
+            return 1
+        return 0
+    with open(DOC_PATH, 'w', encoding='utf-8') as f:
+        f.write(text)
+    print(f'wrote {DOC_PATH}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.path.insert(0, ROOT)
+    sys.exit(main())
