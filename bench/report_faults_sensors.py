@@ -28,7 +28,8 @@ The same analyses as ``test/test_faults.py`` and ``test/test_sensors.py``
   (mesh + f_pinion) of the RB1 displacement relative to the mesh line for
   severities 0.1, 0.3, 0.6, and the healthy level there;
 - accelerometer noise: Welch PSD of 8 s of noise (density 2e-3
-  m/s^2/sqrt(Hz)) at 25.6 and 6.4 kHz, relative error of the density;
+  m/s^2/sqrt(Hz)) at the DAQ rate (and at a quarter of it where a sensor
+  may run slower), relative error of the density;
 - model speed with faults: simulated seconds per wall second of
   ``SpindleModel.run`` (one core, median of ``--repeat``), healthy, gear
   crack, outer race spall, both (the crack growing).
@@ -55,6 +56,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 from spindle_sim_ros.model import Block, SpindleConfig, SpindleModel  # noqa
 from spindle_sim_ros.model import kernel  # noqa: E402
 from spindle_sim_ros.model.faults import active_faults  # noqa: E402
+from spindle_sim_ros.model.params import all_fields  # noqa: E402
 from spindle_sim_ros.model.sensors import SensorArray  # noqa: E402
 
 RUN_UP = 0.3  # s before the analysed window (the run-up lasts 0.185 s)
@@ -134,9 +136,14 @@ def tooth_faults(rate, severities=(0.1, 0.3, 0.6)):
 def noise_density(daq_rate, density=2e-3, seconds=8):
     """Return the relative error of the measured noise density per rate."""
     out = {}
-    for rate in (daq_rate, daq_rate / 4):
-        sensors = SensorArray(SpindleConfig().replace(**{
-            'accel.rb1_noise_density': density, 'accel.rb1_rate_hz': rate}))
+    # a lower per-sensor rate where the sensor model has one
+    rates = (daq_rate, daq_rate / 4) if 'accel.rb1_rate_hz' in all_fields() \
+        else (daq_rate,)
+    for rate in rates:
+        values = {'accel.rb1_noise_density': density}
+        if rate != daq_rate:
+            values['accel.rb1_rate_hz'] = rate
+        sensors = SensorArray(SpindleConfig().replace(**values))
         n = int(daq_rate)
         readings = np.concatenate([sensors.process(Block(
             k * n, daq_rate, np.zeros((n, kernel.N_CHANNELS))),

@@ -18,8 +18,9 @@ Test-suite setup shared by every test module.
 At import, before any test module can import rclpy, this pins the ROS 2
 network to the machine: ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (DDS
 discovery stays on loopback) and a per-run ``ROS_DOMAIN_ID`` (kept when the
-caller, e.g. ``scripts/test``, already chose one; otherwise derived from the
-process id), so concurrent runs do not see each other. It also puts the
+caller, e.g. ``scripts/test``, already chose one other than ROS's default 0;
+otherwise derived from the process id), so concurrent runs do not see each
+other nor a user's nodes. It also puts the
 repository root on ``sys.path``, so ``import spindle_sim_ros`` finds the
 source tree.
 
@@ -73,6 +74,7 @@ from spindle_sim_ros.harness.process import (  # noqa: E402
     pin_ros_network, site_packages)
 
 pin_ros_network(os.environ)
+_pin_ros_network = pin_ros_network  # the name tests knew it by
 
 __all__ = ['installed_env', 'installed_executable', 'PACKAGE', 'ROOT',
            'site_packages']

@@ -53,15 +53,16 @@ def pin_ros_network(environ, domain: Optional[int] = None) -> None:
     environ : dict-like
         ``os.environ`` or an environment dict.
     domain : int, optional
-        ``ROS_DOMAIN_ID`` to set; default: keep the one there, else
-        ``1 + pid % 100`` (what ``scripts/run`` and ``scripts/test`` pick).
+        ``ROS_DOMAIN_ID`` to set; default: keep the one there unless it is
+        unset or 0 (ROS's default, where a user's nodes run: a test or a
+        benchmark never joins it), else ``1 + pid % 100``.
 
     """
     environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     environ.pop('ROS_STATIC_PEERS', None)
     if domain is not None:
         environ['ROS_DOMAIN_ID'] = str(domain)
-    elif not environ.get('ROS_DOMAIN_ID'):
+    elif environ.get('ROS_DOMAIN_ID', '').strip() in ('', '0'):
         environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
 
 
