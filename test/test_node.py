@@ -71,8 +71,12 @@ def live(sim_exe, tmp_path_factory):
     sim = NodeProcess(['-p', 'autostart:=false'], env, exe=exe,
                       log=str(tmp / 'sim.log'))
     try:
-        probe.wait_for(lambda: probe.counts['vibration'] >= 3, 30.0,
-                       'the first vibration blocks')
+        # the first start of a fresh install compiles the numba kernels
+        # (cached in the install afterwards): up to a minute on a busy
+        # 2-core machine
+        if not probe.spin(120.0, until=lambda: probe.counts['vibration'] >= 3):
+            raise TimeoutError('no vibration blocks within 120 s; the node '
+                               'printed:\n' + sim.text()[-3000:])
         graph = dict(probe.node.get_topic_names_and_types())
         subs = dict(probe.node.get_subscriber_names_and_types_by_node(
             'spindle_sim', '/'))
