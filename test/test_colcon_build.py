@@ -28,8 +28,9 @@ import subprocess
 import sys
 import time
 
-from conftest import installed_env, PACKAGE, ROOT, site_packages
 import pytest
+from spindle_sim_ros.harness.process import installed_env, PACKAGE, ROOT, \
+    site_packages
 
 
 def test_executables_installed_where_ros2_run_looks(colcon_install):

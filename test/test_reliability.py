@@ -31,7 +31,6 @@ import signal
 import subprocess
 import time
 
-from conftest import installed_env
 from geometry_msgs.msg import Wrench
 from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
@@ -41,7 +40,7 @@ from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters, \
     SetParametersAtomically
-from spindle_sim_ros.harness import Contiguity, diag_float
+from spindle_sim_ros.harness import Contiguity, diag_float, installed_env
 from spindle_sim_ros.harness.experiments import overload, soak
 from spindle_sim_ros.harness.probe import StreamChecker
 from spindle_sim_ros.model import Commands, NumericalError, ParameterError, \
