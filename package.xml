@@ -30,8 +30,9 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
-  <!-- mcap, mcap-ros2-support and tqdm have no rosdep keys we rely on:
-       they are pip-only, see requirements.txt. -->
+  <!-- mcap, mcap-ros2-support, tqdm, pyarrow and dask[distributed] (the
+       dataset tool) have no rosdep keys we rely on: they are pip-only, see
+       requirements.txt. -->
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

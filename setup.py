@@ -31,6 +31,8 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/config/scenarios',
             glob('config/scenarios/*.yaml')),
+        ('share/' + package_name + '/config/sweeps',
+            glob('config/sweeps/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     install_requires=['setuptools'],
@@ -47,6 +49,7 @@ setup(
             'modal = spindle_sim_ros.cli.modal:main',
             'batch = spindle_sim_ros.cli.batch:main',
             'plot = spindle_sim_ros.cli.plot:main',
+            'dataset = spindle_sim_ros.cli.dataset:main',
         ],
     },
 )

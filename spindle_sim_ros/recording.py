@@ -140,6 +140,8 @@ class BagRecorder:
         Namespace the relative topics resolve in (the node's ``__ns``).
     custom_data : dict, optional
         Extra ``{key: str}`` for the bag's metadata.
+    compression : str
+        ``'none'`` or ``'zstd'`` (zstd-compressed MCAP chunks).
 
     Notes
     -----
@@ -152,7 +154,8 @@ class BagRecorder:
                  block_size: int = 1024, frame_prefix: str = '',
                  hardware_id: str = 'virtual_spindle',
                  publish_clock: bool = False, namespace: str = '/',
-                 custom_data: Optional[Dict[str, str]] = None):
+                 custom_data: Optional[Dict[str, str]] = None,
+                 compression: str = 'none'):
         from rclpy.serialization import serialize_message
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.typesys import get_typestore, Stores
@@ -171,12 +174,22 @@ class BagRecorder:
         self._blocks = 0
         self.path = path
         typestore = get_typestore(Stores.ROS2_JAZZY)
+        self._typestore = typestore
         # version 9 is what Jazzy's rosbag2 writes
         self.writer = Writer(path, version=9,
                              storage_plugin=StoragePlugin.MCAP)
         self.writer.set_custom_data(META_CONFIG, json.dumps(config.flat()))
         for key, value in (custom_data or {}).items():
             self.writer.set_custom_data(key, value)
+        if compression == 'zstd':
+            # zstd inside the MCAP chunks (rosbags' storage mode): the file
+            # stays an ordinary .mcap that every MCAP reader opens
+            from rosbags.rosbag2 import CompressionFormat, CompressionMode
+            self.writer.set_compression(CompressionMode.STORAGE,
+                                        CompressionFormat.ZSTD)
+        elif compression != 'none':
+            raise ValueError(f'compression={compression!r}: expected none '
+                             'or zstd')
         self.writer.open()
         self._open = True
         # the node's writer history: HISTORY_SECONDS of simulated time
@@ -222,7 +235,17 @@ class BagRecorder:
                     self.hardware_id))
 
     def _write(self, topic: str, stamp_ns: int, msg) -> None:
-        data = msg if isinstance(msg, bytes) else self._serialize(msg)
+        if isinstance(msg, bytes):
+            data = msg
+        else:
+            # rclpy leaves the CDR alignment padding uninitialised (bytes
+            # of whatever was in memory), so the same message could be
+            # written as different bytes; rosbags' serializer zeroes it
+            # and a run's bag is reproducible byte for byte
+            conn = self.connections[topic]
+            ts = self._typestore
+            data = ts.serialize_cdr(ts.deserialize_cdr(
+                self._serialize(msg), conn.msgtype), conn.msgtype)
         self.writer.write(self.connections[topic], int(stamp_ns), data)
         self.counts[topic] = self.counts.get(topic, 0) + 1
 

@@ -82,6 +82,16 @@ CHANNELS = ('motor_speed', 'spindle_speed', 'motor_angle', 'spindle_angle',
             'rb1_ax', 'rb1_ay', 'rb2_ax', 'rb2_ay',
             'gear_fault_stiffness_loss', 'spall_force')
 N_CHANNELS = len(CHANNELS)
+#: SI units of each channel (datasets store them with the data); a name
+#: missing here has no unit recorded
+CHANNEL_UNITS = {
+    'motor_speed': 'rad/s', 'spindle_speed': 'rad/s', 'motor_angle': 'rad',
+    'spindle_angle': 'rad', 'motor_torque': 'N m', 'load_torque': 'N m',
+    'mesh_stiffness': 'N/m', 'mesh_force': 'N', 'transmission_error': 'm',
+    'rb1_x': 'm', 'rb1_y': 'm', 'rb2_x': 'm', 'rb2_y': 'm',
+    'rb1_ax': 'm/s^2', 'rb1_ay': 'm/s^2', 'rb2_ax': 'm/s^2',
+    'rb2_ay': 'm/s^2', 'gear_fault_stiffness_loss': 'N/m',
+    'spall_force': 'N'}
 
 # fault vector layout (filled by faults.fault_vector)
 (F_ANY, F_GEAR_ON, F_GEAR_PIT, F_GEAR_WHEEL, F_GEAR_TOOTH, F_GEAR_SEV,

@@ -1,0 +1,91 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``dataset``: build a labelled dataset from a sweep file.
+
+Usage: ``ros2 run spindle_sim_ros dataset SWEEP --out DIR [--workers N]
+[--scheduler ADDRESS] [--json] [--progress auto|on|off]``.
+
+Expands the sweep (:mod:`spindle_sim_ros.dataset.sweep`), runs every
+point that ``DIR`` does not hold finished (in local worker processes, or
+on the Dask scheduler at ADDRESS), and writes ``DIR/manifest.parquet``
+and ``DIR/manifest.csv``. Re-running resumes. See ``doc/dataset.md``.
+Exit code 0 when every run is ok, 1 when some failed, 2 on a bad sweep.
+"""
+
+import argparse
+import json
+
+from .common import fail, parse
+
+
+def main(argv=None):
+    """Build the dataset and print a summary."""
+    parser = argparse.ArgumentParser(
+        prog='dataset', description='Run every point of a sweep file '
+        '(one run per point and seed) into DIR, with a manifest; re-running '
+        'skips finished runs.')
+    parser.add_argument('sweep', metavar='SWEEP', help='sweep file (YAML; '
+                        'see config/sweeps/example.yaml)')
+    parser.add_argument('--out', metavar='DIR', required=True,
+                        help='dataset directory (created; reused to resume)')
+    parser.add_argument('--workers', type=int, default=0, metavar='N',
+                        help='local worker processes (default: one per CPU)')
+    parser.add_argument('--scheduler', metavar='ADDRESS',
+                        help='run on a Dask distributed cluster, e.g. '
+                        'tcp://10.0.0.5:8786 (workers need this package '
+                        'and DIR on a shared filesystem)')
+    parser.add_argument('--json', action='store_true',
+                        help='print the summary as JSON on stdout')
+    parser.add_argument('--progress', choices=('auto', 'on', 'off'),
+                        default='auto', help='progress bar on stderr '
+                        '(auto: when stderr is a terminal)')
+    args = parse(parser, argv)
+    if args.workers < 0:
+        fail(f'--workers={args.workers}: must be >= 0')
+    from ..dataset.build import build, DatasetError
+    from ..dataset.sweep import load_sweep, SweepError
+    try:
+        specs = load_sweep(args.sweep)
+    except SweepError as err:
+        fail(str(err))
+    import sys
+    progress = sys.stderr.isatty() if args.progress == 'auto' \
+        else args.progress == 'on'
+    try:
+        summary = build(specs, args.out, workers=args.workers,
+                        scheduler=args.scheduler, progress=progress)
+    except DatasetError as err:
+        fail(str(err), code=1)
+    except KeyboardInterrupt:
+        fail('interrupted: finished runs are kept and in the manifest; '
+             'run the same command again to resume', code=130)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        wall = summary['wall_seconds']
+        rate = summary['sim_seconds'] / wall if wall > 0 else 0.0
+        print(f"dataset {args.out}: {summary['runs']} runs "
+              f"({summary['ran']} run now, {summary['skipped']} already "
+              f"done, {summary['failed']} failed); "
+              f"{summary['sim_seconds']:g} s simulated in {wall:.1f} s "
+              f'({rate:.1f} sim s per wall s); '
+              f"{summary['bytes'] / 1e6:.1f} MB; manifest "
+              f"{summary['manifest'][0]}")
+    return 1 if summary['failed'] else 0
+
+
+if __name__ == '__main__':  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,233 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Build a dataset: resume, run what is missing on an engine, write the manifest.
+
+:func:`build` takes the runs of a sweep and a dataset directory. A run whose
+``runs/<run_id>/run.json`` says ``ok`` with the same ``config_hash`` and
+whose output files exist is finished and skipped; any other state (no
+directory, a failed run, a changed sweep point, a missing file, a
+temporary directory left by a killed worker) is removed and run again.
+
+Engines:
+
+- local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`,
+  ``spawn``), ``workers`` of them; a pool broken by a dead worker is
+  replaced and its unfinished runs resubmitted (at most
+  :data:`ATTEMPTS` times each); ``workers=1`` runs in this process;
+- a Dask distributed cluster (``scheduler`` address): one task per run,
+  keyed by run id and config hash; the scheduler reruns the tasks of a
+  lost worker (its ``allowed-failures``), and ``retries`` covers
+  exceptions. The workers need this package and the dataset directory on
+  a shared filesystem.
+
+Runs are pure functions of their specs, so a rerun writes the same bytes.
+"""
+
+import fcntl
+import glob
+import json
+import os
+import shutil
+import sys
+import time
+from typing import Any, Callable, Dict, List, Optional, Sequence
+
+from . import manifest
+from .runner import execute, FILES, RECORD
+from .sweep import RunSpec
+
+#: attempts per run on the local engine before it is recorded as failed
+ATTEMPTS = 3
+
+
+class DatasetError(RuntimeError):
+    """The dataset cannot be built (e.g. another build holds the lock)."""
+
+
+def finished(root: str, spec: RunSpec) -> Optional[Dict[str, Any]]:
+    """Return the record of a finished, up-to-date run, or None."""
+    path = os.path.join(root, 'runs', spec.run_id, RECORD)
+    try:
+        with open(path, encoding='utf-8') as f:
+            record = json.load(f)
+    except (OSError, ValueError):
+        return None
+    if record.get('status') != 'ok' or \
+            record.get('config_hash') != spec.config_hash:
+        return None
+    for fmt in spec.outputs:
+        if not os.path.exists(os.path.join(root, 'runs', spec.run_id,
+                                           FILES[fmt])):
+            return None
+    return record
+
+
+def build(specs: Sequence[RunSpec], root: str, workers: int = 0,
+          scheduler: Optional[str] = None, progress: bool = True,
+          on_record: Optional[Callable[[Dict[str, Any]], None]] = None
+          ) -> Dict[str, Any]:
+    """
+    Make every run of ``specs`` exist under ``root``; write the manifest.
+
+    Parameters
+    ----------
+    specs : sequence of RunSpec
+        The sweep's runs.
+    root : str
+        Dataset directory (created).
+    workers : int
+        Local worker processes (0: one per CPU); ignored with a scheduler.
+    scheduler : str, optional
+        Address of a Dask scheduler (``tcp://host:8786``) or a
+        ``distributed.Client``.
+    progress : bool
+        Progress bar on stderr.
+    on_record : callable, optional
+        Called with each new record (tests use it to act mid-build).
+
+    Returns
+    -------
+    dict
+        Summary: ``runs``, ``ran``, ``skipped``, ``failed``,
+        ``sim_seconds`` (of the runs made now), ``wall_seconds``,
+        ``bytes`` (the run directories), ``manifest`` paths.
+
+    """
+    os.makedirs(root, exist_ok=True)
+    lock = open(os.path.join(root, '.lock'), 'w')
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        lock.close()
+        raise DatasetError(f'{root}: another dataset build is running '
+                           'there') from None
+    try:
+        return _build(specs, root, workers, scheduler, progress, on_record)
+    finally:
+        lock.close()
+
+
+def _build(specs, root, workers, scheduler, progress, on_record):
+    start = time.perf_counter()
+    runs = os.path.join(root, 'runs')
+    os.makedirs(runs, exist_ok=True)
+    for tmp in glob.glob(os.path.join(runs, '.*.tmp')):
+        shutil.rmtree(tmp, ignore_errors=True)
+    records: Dict[str, Dict[str, Any]] = {}
+    todo = []
+    for spec in specs:
+        rec = finished(root, spec)
+        if rec is not None:
+            records[spec.run_id] = rec
+        else:
+            shutil.rmtree(os.path.join(runs, spec.run_id),
+                          ignore_errors=True)
+            todo.append(spec)
+    skipped = len(records)
+    from tqdm import tqdm
+    bar = tqdm(total=len(todo), unit='run', desc='dataset',
+               disable=not progress, file=sys.stderr)
+    failed = 0
+
+    def done(rec):
+        nonlocal failed
+        records[rec['run_id']] = rec
+        failed += rec.get('status') != 'ok'
+        bar.update(1)
+        bar.set_postfix_str(f'{failed} failed', refresh=False)
+        if on_record is not None:
+            on_record(rec)
+
+    try:
+        if not todo:
+            pass
+        elif scheduler is not None:
+            _run_dask(todo, root, scheduler, done)
+        elif (workers or os.cpu_count() or 1) == 1 or len(todo) == 1:
+            for spec in todo:
+                done(execute(spec, root))
+        else:
+            _run_local(todo, root, workers or os.cpu_count() or 1, done)
+    finally:
+        bar.close()
+        # whatever finished is in the manifest, also after Ctrl-C
+        rows = [records[s.run_id] for s in specs if s.run_id in records]
+        manifest.write_manifest(root, rows)
+    new = [records[s.run_id] for s in todo if s.run_id in records]
+    size = sum(os.path.getsize(os.path.join(d, f))
+               for d, _, files in os.walk(runs) for f in files)
+    return {'runs': len(specs), 'ran': len(new), 'skipped': skipped,
+            'failed': sum(r.get('status') != 'ok' for r in records.values()),
+            'sim_seconds': sum(r['duration_s'] for r in new
+                               if r.get('status') == 'ok'),
+            'wall_seconds': time.perf_counter() - start,
+            'run_wall_seconds': sum(r.get('wall_seconds', 0.0) for r in new),
+            'bytes': size,
+            'manifest': [os.path.join(root, manifest.PARQUET),
+                         os.path.join(root, manifest.CSV)]}
+
+
+def _run_local(todo: List[RunSpec], root: str, workers: int, done) -> None:
+    from concurrent.futures import as_completed, ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+    import multiprocessing
+    attempts = {s.run_id: 0 for s in todo}
+    pending = list(todo)
+    while pending:
+        ctx = multiprocessing.get_context('spawn')
+        with ProcessPoolExecutor(max_workers=min(workers, len(pending)),
+                                 mp_context=ctx) as pool:
+            futures = {pool.submit(execute, s, root): s for s in pending}
+            pending = []
+            for fut in as_completed(futures):
+                spec = futures[fut]
+                try:
+                    done(fut.result())
+                except BrokenProcessPool:
+                    attempts[spec.run_id] += 1
+                    if attempts[spec.run_id] < ATTEMPTS:
+                        pending.append(spec)
+                    else:
+                        done(_lost(spec, 'worker process died '
+                                   f'{ATTEMPTS} times'))
+
+
+def _lost(spec, why):
+    from .runner import base_record
+    rec = base_record(spec)
+    rec.update({'status': 'failed', 'error': why, 'samples': 0})
+    return rec
+
+
+def _run_dask(todo: List[RunSpec], root: str, scheduler, done) -> None:
+    from distributed import as_completed, Client
+    own = not isinstance(scheduler, Client)
+    client = Client(scheduler) if own else scheduler
+    try:
+        futures = [client.submit(execute, spec, root, pure=False,
+                                 key=f'run-{spec.run_id}-'
+                                 f'{spec.config_hash[:12]}', retries=2)
+                   for spec in todo]
+        by_key = {f.key: s for f, s in zip(futures, todo)}
+        for fut in as_completed(futures):
+            try:
+                done(fut.result())
+            except Exception as err:  # noqa: B902 - KilledWorker, lost
+                done(_lost(by_key[fut.key],
+                           f'{type(err).__name__}: {err}'.splitlines()[0]))
+    finally:
+        if own:
+            client.close()

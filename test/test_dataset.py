@@ -1,0 +1,254 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``dataset`` command: sweep expansion, runs, manifest, resume, bytes.
+
+Runs are short (0.25 s of simulated time) and run in this process
+(``workers=1``) or in two local worker processes; the Dask engine has its
+own module (``test_dataset_dask.py``).
+"""
+
+import csv
+import dataclasses
+import hashlib
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from spindle_sim_ros.dataset.build import build
+from spindle_sim_ros.dataset.manifest import read_manifest
+from spindle_sim_ros.dataset.sweep import expand, load_sweep, SweepError
+import yaml
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+EXAMPLE = os.path.join(REPO, 'config', 'sweeps', 'example.yaml')
+
+#: a small sweep: 2 speeds x (healthy, crack) = 4 runs of 0.25 s
+SMALL = {
+    'duration': 0.25,
+    'fixed': {'accel.rb1_noise_density': 1e-3},
+    'grid': {'motor.supply_frequency': [45.0, 50.0],
+             'fault': {'healthy': {},
+                       'crack': {'fault.gear_kind': 'crack',
+                                 'fault.gear_onset': 0.1}}},
+    'outputs': ['parquet'],
+}
+
+
+def data_hashes(root):
+    """Return ``{relative path: sha256}`` of every data file of a dataset."""
+    out = {}
+    for d, _, files in os.walk(os.path.join(root, 'runs')):
+        for name in files:
+            if name == 'run.json':  # holds the wall time
+                continue
+            path = os.path.join(d, name)
+            with open(path, 'rb') as f:
+                out[os.path.relpath(path, root)] = \
+                    hashlib.sha256(f.read()).hexdigest()
+    return out
+
+
+# -- the sweep file -------------------------------------------------------------
+
+def test_grid_is_the_product_of_its_axes_with_labels_and_seeds():
+    runs = expand(dict(SMALL, seeds=3))
+    assert len(runs) == 2 * 2 * 3
+    assert [r.run_id for r in runs[:2]] == ['r00000', 'r00001']
+    points = {(r.values['motor.supply_frequency'], r.values['fault'],
+               r.values['seed_index']) for r in runs}
+    assert len(points) == 12
+    crack = [r for r in runs if r.values['fault'] == 'crack']
+    assert all(r.config['fault.gear_kind'] == 'crack' for r in crack)
+    assert all(r.config['accel.rb1_noise_density'] == 1e-3 for r in runs)
+    # each run its own seed, used as the sensor noise seed
+    assert len({r.seed for r in runs}) == 12
+    assert all(r.config['accel.seed'] == r.seed for r in runs)
+
+
+def test_a_points_seed_does_not_depend_on_the_order_of_the_axes():
+    runs = expand(SMALL)
+    swapped = dict(SMALL, grid={'fault': SMALL['grid']['fault'],
+                                'motor.supply_frequency': [50.0, 45.0]})
+    other = expand(swapped)
+
+    def by_point(rs):
+        return {(r.values['motor.supply_frequency'], r.values['fault']):
+                r.seed for r in rs}
+    assert by_point(runs) == by_point(other)
+    # a different base seed gives different seeds
+    assert set(by_point(expand(dict(SMALL, seed=1))).values()) \
+        .isdisjoint(by_point(runs).values())
+
+
+def test_random_axes_are_reproducible_and_within_bounds():
+    doc = dict(SMALL, random={'draws': 5, 'axes': {
+        'load.torque': {'uniform': [1.0, 2.0]},
+        'fault.gear_tooth': {'integers': [0, 3]},
+        'fault.gear_severity': {'loguniform': [0.1, 0.4]},
+        'accel.tacho_shaft': {'choice': ['motor', 'spindle']}}})
+    runs = expand(doc)
+    assert len(runs) == 4 * 5
+    assert [r.config for r in runs] == [r.config for r in expand(doc)]
+    torques = [r.values['load.torque'] for r in runs]
+    assert all(1.0 <= t <= 2.0 for t in torques)
+    assert len(set(torques)) == len(torques)
+    assert {r.values['fault.gear_tooth'] for r in runs} <= {0, 1, 2, 3}
+    assert all(0.1 <= r.config['fault.gear_severity'] <= 0.4 for r in runs)
+    assert {r.config['accel.tacho_shaft'] for r in runs} == \
+        {'motor', 'spindle'}
+
+
+def test_scenario_templates_take_the_runs_values():
+    doc = dict(SMALL, duration=None, grid={'fault.gear_onset': [0.1, 0.2]})
+    del doc['duration']
+    doc['scenario'] = {'duration': 0.3, 'events': [
+        {'t': 0.0, 'start': True},
+        {'t': '${fault.gear_onset}', 'set': {'fault.gear_kind': 'crack'}}]}
+    runs = expand(doc)
+    assert [r.scenario['events'][1]['t'] for r in runs] == [0.1, 0.2]
+    assert all(r.duration == 0.3 for r in runs)
+
+
+@pytest.mark.parametrize('doc, message', [
+    ({'grid': {'motor.nope': [1]}, 'duration': 1},
+     'unknown parameter'),
+    ({'grid': {'motor.supply_frequency': [50.0, -3.0]}, 'duration': 1},
+     'motor.supply_frequency'),
+    ({'outputs': ['hdf5'], 'duration': 1}, 'outputs'),
+    ({'grid': {}}, 'duration'),
+    ({'colour': 1}, "unknown key 'colour'"),
+    ({'duration': 1, 'random': {'axes': {'load.torque': {'normal': [0, 1]}}}},
+     'random.load.torque'),
+    ({'duration': 1, 'scenario': {'events': [{'t': '${nothing}',
+                                              'start': True}]}},
+     'nothing'),
+])
+def test_a_bad_sweep_is_one_line_naming_the_problem(doc, message):
+    with pytest.raises(SweepError) as err:
+        expand(doc, 'bad.yaml')
+    text = str(err.value)
+    assert message in text and '\n' not in text
+    assert text.startswith('sweep bad.yaml')
+
+
+def test_the_example_sweep_is_healthy_two_faults_two_speeds():
+    runs = load_sweep(EXAMPLE)
+    assert len(runs) == 6
+    assert {r.values['fault'] for r in runs} == {'healthy', 'crack', 'outer'}
+    assert {r.config['motor.supply_frequency'] for r in runs} == {40.0, 50.0}
+    assert set(runs[0].outputs) == {'mcap', 'parquet', 'mat'}
+    # "about a minute": 12 s simulated at the ~20x of batch --out
+    assert sum(r.duration for r in runs) <= 15.0
+
+
+# -- building -------------------------------------------------------------------
+
+def test_build_writes_the_manifest_resumes_and_redoes_broken_runs(tmp_path):
+    root = str(tmp_path / 'ds')
+    runs = expand(SMALL)
+    summary = build(runs, root, workers=1, progress=False)
+    assert (summary['runs'], summary['ran'], summary['failed']) == (4, 4, 0)
+    rows = read_manifest(root)
+    assert [r['run_id'] for r in rows] == [r.run_id for r in runs]
+    row = {r['swept.fault']: r for r in rows
+           if r['swept.motor.supply_frequency'] == 50.0}
+    assert row['healthy']['faults'] == 'healthy'
+    crack = row['crack']
+    assert crack['faults'] == 'crack@pinion tooth 0'
+    assert crack['fault.gear.kind'] == 'crack'
+    assert crack['fault.gear.onset_s'] == pytest.approx(0.1, abs=1e-9)
+    # the sideband spacing: the pinion's shaft frequency at the final speed
+    # (still running up at 0.25 s); abs: the steady speed is a block mean
+    assert crack['fault.gear.characteristic_frequency_hz'] == pytest.approx(
+        crack['motor_speed_rpm'] / 60.0, rel=0.05)
+    assert crack['status'] == 'ok' and crack['config_hash']
+    assert os.path.exists(os.path.join(root, crack['path.parquet']))
+    with open(os.path.join(root, 'manifest.csv'), newline='') as f:
+        csv_rows = list(csv.DictReader(f))
+    assert [r['run_id'] for r in csv_rows] == [r.run_id for r in runs]
+    assert csv_rows[1]['fault.gear.kind'] == 'crack'
+    before = data_hashes(root)
+
+    # a re-run skips everything
+    again = build(runs, root, workers=1, progress=False)
+    assert (again['ran'], again['skipped']) == (0, 4)
+    # a broken run (a file lost), a failed one and a killed one are redone
+    os.remove(os.path.join(root, 'runs', 'r00000', 'data.parquet'))
+    rec_path = os.path.join(root, 'runs', 'r00001', 'run.json')
+    with open(rec_path) as f:
+        rec = json.load(f)
+    rec['status'] = 'failed'
+    with open(rec_path, 'w') as f:
+        json.dump(rec, f)
+    os.makedirs(os.path.join(root, 'runs', '.r00002.dead.tmp'))
+    again = build(runs, root, workers=1, progress=False)
+    assert (again['ran'], again['skipped']) == (2, 2)
+    assert not os.path.exists(os.path.join(root, 'runs', '.r00002.dead.tmp'))
+    assert data_hashes(root) == before
+    # a changed point is redone (its config hash differs)
+    changed = expand(dict(SMALL, fixed={'accel.rb1_noise_density': 2e-3}))
+    assert build(changed, root, workers=1, progress=False)['ran'] == 4
+
+
+def test_the_same_sweep_gives_the_same_bytes_in_every_format(tmp_path):
+    doc = dict(SMALL, outputs=['mcap', 'parquet', 'mat'],
+               mcap={'compression': 'zstd'})
+    doc['grid'] = {'fault': SMALL['grid']['fault']}
+    # one directory in this process, one by two worker processes
+    build(expand(doc), str(tmp_path / 'a'), workers=1, progress=False)
+    build(expand(doc), str(tmp_path / 'b'), workers=2, progress=False)
+    a, b = data_hashes(str(tmp_path / 'a')), data_hashes(str(tmp_path / 'b'))
+    assert len(a) == 2 * 4  # bag.mcap, metadata.yaml, parquet, mat
+    assert a == b
+
+
+def test_a_run_that_fails_is_recorded_and_the_rest_go_on(tmp_path):
+    runs = expand(SMALL)
+    # a spec the sweep would refuse (an event before t = 0), as a stand-in
+    # for a run that fails at run time
+    broken = dataclasses.replace(
+        runs[0], scenario={'events': [{'t': -1.0, 'start': True}]})
+    summary = build([broken] + runs[1:], str(tmp_path / 'ds'), workers=1,
+                    progress=False)
+    assert (summary['ran'], summary['failed']) == (4, 1)
+    rows = read_manifest(str(tmp_path / 'ds'))
+    assert rows[0]['status'] == 'failed'
+    assert 'ScenarioError' in rows[0]['error']
+    assert all(r['status'] == 'ok' for r in rows[1:])
+
+
+def test_cli_builds_prints_a_summary_and_refuses_a_bad_sweep(tmp_path):
+    sweep = tmp_path / 'sweep.yaml'
+    doc = dict(SMALL, grid={'fault': SMALL['grid']['fault']})
+    sweep.write_text(yaml.safe_dump(doc))
+    out = tmp_path / 'ds'
+    cmd = [sys.executable, '-m', 'spindle_sim_ros.cli.dataset', str(sweep),
+           '--out', str(out), '--workers', '1']
+    res = subprocess.run(cmd + ['--json'], capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    assert (summary['runs'], summary['ran'], summary['failed']) == (2, 2, 0)
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert '2 runs (0 run now, 2 already done, 0 failed)' in res.stdout
+    sweep.write_text(yaml.safe_dump(dict(doc, seeds=0)))
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 2
+    assert res.stderr.strip().count('\n') == 0
+    assert 'seeds=0' in res.stderr
