@@ -25,6 +25,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import signal
 import subprocess
 import sys
 
@@ -252,3 +253,32 @@ def test_cli_builds_prints_a_summary_and_refuses_a_bad_sweep(tmp_path):
     assert res.returncode == 2
     assert res.stderr.strip().count('\n') == 0
     assert 'seeds=0' in res.stderr
+
+
+def test_a_local_worker_killed_mid_run_loses_no_run(tmp_path):
+    import psutil
+    runs = expand(dict(SMALL, duration=0.5))
+    killed = []
+
+    def on_record(rec):
+        # the pool's processes (spawn: children of this process)
+        workers = []
+        for p in psutil.Process().children():
+            try:
+                if 'spawn_main' in ' '.join(p.cmdline()) and \
+                        p.status() != psutil.STATUS_ZOMBIE:
+                    workers.append(p)
+            except psutil.Error:  # ended meanwhile
+                pass
+        if not killed and workers:
+            workers[0].send_signal(signal.SIGKILL)
+            killed.append(workers[0].pid)
+
+    summary = build(runs, str(tmp_path / 'a'), workers=2, progress=False,
+                    on_record=on_record)
+    assert killed
+    assert (summary['runs'], summary['failed']) == (4, 0)
+    rows = read_manifest(str(tmp_path / 'a'))
+    assert [r['run_id'] for r in rows] == [r.run_id for r in runs]
+    build(runs, str(tmp_path / 'b'), workers=1, progress=False)
+    assert data_hashes(str(tmp_path / 'a')) == data_hashes(str(tmp_path / 'b'))

@@ -124,8 +124,7 @@ def _build(specs, root, workers, scheduler, progress, on_record):
     start = time.perf_counter()
     runs = os.path.join(root, 'runs')
     os.makedirs(runs, exist_ok=True)
-    for tmp in glob.glob(os.path.join(runs, '.*.tmp')):
-        shutil.rmtree(tmp, ignore_errors=True)
+    _remove_temporary(runs)
     records: Dict[str, Dict[str, Any]] = {}
     todo = []
     for spec in specs:
@@ -163,6 +162,7 @@ def _build(specs, root, workers, scheduler, progress, on_record):
             _run_local(todo, root, workers or os.cpu_count() or 1, done)
     finally:
         bar.close()
+        _remove_temporary(runs)
         # whatever finished is in the manifest, also after Ctrl-C
         rows = [records[s.run_id] for s in specs if s.run_id in records]
         manifest.write_manifest(root, rows)
@@ -178,6 +178,14 @@ def _build(specs, root, workers, scheduler, progress, on_record):
             'bytes': size,
             'manifest': [os.path.join(root, manifest.PARQUET),
                          os.path.join(root, manifest.CSV)]}
+
+
+def _remove_temporary(runs):
+    # what a killed attempt left: every attempt of this build has ended (a
+    # worker cut off from the scheduler may still be writing one; it then
+    # fails to rename it, and runs/<run_id> is the finished attempt's)
+    for tmp in glob.glob(os.path.join(runs, '.*.tmp')):
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _run_local(todo: List[RunSpec], root: str, workers: int, done) -> None:
