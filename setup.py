@@ -50,6 +50,7 @@ setup(
             'batch = spindle_sim_ros.cli.batch:main',
             'plot = spindle_sim_ros.cli.plot:main',
             'dataset = spindle_sim_ros.cli.dataset:main',
+            'score = spindle_sim_ros.cli.score:main',
         ],
     },
 )

@@ -159,6 +159,16 @@ SERVICES: Tuple[Endpoint, ...] = (
              depth=''),
 )
 
+#: topics of a condition monitor (not the node): the detection format of
+#: spindle_sim_ros.detections, which ``score`` reads
+MONITOR_TOPICS: Tuple[Endpoint, ...] = (
+    Endpoint('detections', 'diagnostic_msgs/msg/DiagnosticArray',
+             'one status per detection: kind, location, '
+             'characteristic_frequency_hz, time (s), confidence (0-1), the '
+             'vocabulary of fault_labels', depth=100,
+             rate='whenever the monitor detects'),
+)
+
 #: relative topic -> ROS type of every published topic
 TOPIC_TYPES: Dict[str, str] = {t.name: t.type for t in TOPICS}
 
