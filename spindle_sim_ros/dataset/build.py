@@ -175,6 +175,7 @@ def _build(specs, root, workers, scheduler, progress, on_record):
                                if r.get('status') == 'ok'),
             'wall_seconds': time.perf_counter() - start,
             'run_wall_seconds': sum(r.get('wall_seconds', 0.0) for r in new),
+            'run_cpu_seconds': sum(r.get('cpu_seconds', 0.0) for r in new),
             'bytes': size,
             'manifest': [os.path.join(root, manifest.PARQUET),
                          os.path.join(root, manifest.CSV)]}

@@ -38,7 +38,7 @@ FIRST = ('run_id', 'status', 'index', 'seed', 'config_hash', 'duration_s',
          'scenario')
 CONDITION = ('motor_speed_rpm', 'spindle_speed_rpm', 'mesh_frequency_hz',
              'supply_frequency_hz', 'load_torque_nm', 'cutting')
-LAST = ('samples', 'wall_seconds', 'error', 'labels')
+LAST = ('samples', 'wall_seconds', 'cpu_seconds', 'error', 'labels')
 #: record fields that stay in run.json only
 PRIVATE = ('traceback',)
 

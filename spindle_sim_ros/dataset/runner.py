@@ -156,7 +156,7 @@ def execute(spec: RunSpec, root: str) -> Dict[str, Any]:
     final = os.path.join(runs, spec.run_id)
     tmp = os.path.join(runs, f'.{spec.run_id}.{uuid.uuid4().hex[:8]}.tmp')
     os.makedirs(tmp)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     record = base_record(spec)
     try:
         record.update(_simulate(spec, tmp))
@@ -166,6 +166,7 @@ def execute(spec: RunSpec, root: str) -> Dict[str, Any]:
         record['error'] = f'{type(err).__name__}: {err}'.splitlines()[0]
         record['traceback'] = traceback.format_exc(limit=5)
     record['wall_seconds'] = time.perf_counter() - start
+    record['cpu_seconds'] = time.process_time() - cpu
     with open(os.path.join(tmp, RECORD), 'w', encoding='utf-8') as f:
         json.dump(record, f, sort_keys=True, indent=1, default=str)
     # the driver removed any stale runs/<run_id> before submitting this

@@ -1,0 +1,90 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Dataset throughput: simulated seconds per wall second of ``dataset``.
+
+Usage: ``python bench/bench_dataset.py [--runs N] [--duration S]
+[--formats parquet,mcap,mat] [--workers N] [--zstd] [--json]``.
+
+Builds a sweep of N healthy runs (N seeds, sensor noise on) into a
+temporary directory with the local engine and prints the wall time, the
+simulated seconds per wall second (start-up of the worker processes
+included) and the bytes per simulated second, per format set.
+"""
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(
+    __file__))))
+
+from spindle_sim_ros.dataset.build import build  # noqa: E402
+from spindle_sim_ros.dataset.sweep import expand  # noqa: E402
+
+
+def main(argv=None):
+    """Run the benchmark and print the figures."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--runs', type=int, default=4)
+    parser.add_argument('--duration', type=float, default=10.0)
+    parser.add_argument('--formats', default='parquet')
+    parser.add_argument('--workers', type=int, default=0)
+    parser.add_argument('--zstd', action='store_true',
+                        help='zstd-compressed MCAP chunks')
+    parser.add_argument('--json', action='store_true')
+    args = parser.parse_args(argv)
+    doc = {'duration': args.duration, 'seeds': args.runs,
+           'fixed': {'accel.rb1_noise_density': 1e-3,
+                     'accel.rb2_noise_density': 1e-3},
+           'outputs': args.formats.split(','),
+           'mcap': {'compression': 'zstd' if args.zstd else 'none'}}
+    root = tempfile.mkdtemp(prefix='bench_dataset_')
+    try:
+        summary = build(expand(doc), root, workers=args.workers,
+                        progress=False)
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+    sim = summary['sim_seconds']
+    out = {'runs': args.runs, 'duration_s': args.duration,
+           'formats': args.formats, 'zstd': args.zstd,
+           'workers': args.workers or os.cpu_count(),
+           'wall_seconds': summary['wall_seconds'],
+           'sim_seconds_per_wall_second': sim / summary['wall_seconds'],
+           'run_seconds_per_sim_second': summary['run_wall_seconds'] / sim,
+           # CPU time inside the runs: what the machine's load does not
+           # inflate (start-up of the workers not included)
+           'sim_seconds_per_cpu_second': sim / summary['run_cpu_seconds'],
+           'bytes_per_sim_second': summary['bytes'] / sim,
+           'load_average': os.getloadavg()[0]}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"{args.runs} runs x {args.duration:g} s to {args.formats}"
+              f"{' (zstd)' if args.zstd else ''}, {out['workers']} workers: "
+              f"{out['wall_seconds']:.1f} s wall, "
+              f"{out['sim_seconds_per_wall_second']:.1f} sim s per wall s, "
+              f"{out['sim_seconds_per_cpu_second']:.1f} per CPU s in the "
+              'runs, '
+              f"{out['bytes_per_sim_second'] / 1e6:.2f} MB per sim s "
+              f"(load average {out['load_average']:.1f})")
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
