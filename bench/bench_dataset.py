@@ -75,7 +75,7 @@ def main(argv=None):
     if args.json:
         print(json.dumps(out))
     else:
-        print(f"{args.runs} runs x {args.duration:g} s to {args.formats}"
+        print(f'{args.runs} runs x {args.duration:g} s to {args.formats}'
               f"{' (zstd)' if args.zstd else ''}, {out['workers']} workers: "
               f"{out['wall_seconds']:.1f} s wall, "
               f"{out['sim_seconds_per_wall_second']:.1f} sim s per wall s, "
