@@ -282,3 +282,29 @@ def test_a_local_worker_killed_mid_run_loses_no_run(tmp_path):
     assert [r['run_id'] for r in rows] == [r.run_id for r in runs]
     build(runs, str(tmp_path / 'b'), workers=1, progress=False)
     assert data_hashes(str(tmp_path / 'a')) == data_hashes(str(tmp_path / 'b'))
+
+
+def test_cli_unwritable_out_and_unreachable_scheduler_are_one_line(tmp_path):
+    sweep = tmp_path / 'sweep.yaml'
+    sweep.write_text(yaml.safe_dump(dict(SMALL, grid={})))
+    blocker = tmp_path / 'file'
+    blocker.write_text('x')
+    base = [sys.executable, '-m', 'spindle_sim_ros.cli.dataset', str(sweep)]
+    res = subprocess.run(base + ['--out', str(blocker / 'ds')],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 1
+    assert res.stderr.startswith('error: ') and \
+        res.stderr.strip().count('\n') == 0
+    # a port on loopback where nothing listens (bound, never accepted)
+    import socket
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        port = s.getsockname()[1]
+        env = dict(os.environ, DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT='2s')
+        res = subprocess.run(base + ['--out', str(tmp_path / 'ds'),
+                                     '--scheduler', f'tcp://127.0.0.1:{port}'],
+                             capture_output=True, text=True, timeout=120,
+                             env=env)
+    assert res.returncode == 1, res.stderr
+    assert res.stderr.startswith('error: ') and \
+        res.stderr.strip().count('\n') == 0

@@ -69,6 +69,9 @@ def main(argv=None):
                         scheduler=args.scheduler, progress=progress)
     except DatasetError as err:
         fail(str(err), code=1)
+    except (OSError, TimeoutError) as err:
+        # an unwritable DIR, an unreachable scheduler
+        fail(f'{type(err).__name__}: {err}'.splitlines()[0], code=1)
     except KeyboardInterrupt:
         fail('interrupted: finished runs are kept and in the manifest; '
              'run the same command again to resume', code=130)
