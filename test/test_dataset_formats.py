@@ -131,6 +131,23 @@ def test_the_bag_parquet_and_mat_carry_the_same_samples(dataset):
     assert float(mat['sample_rate_hz'][0, 0]) == 25600.0
 
 
+def test_the_manifest_labels_are_the_bags_fault_labels(dataset):
+    from spindle_sim_ros.detections import read_bag_labels
+    root, _, row = dataset
+    manifest = json.loads(row['labels'])
+    bag, _ = read_bag_labels(os.path.join(root, row['path.mcap']))
+    assert [e['t'] for e in bag] == pytest.approx(
+        [e['t'] for e in manifest], abs=1e-9)
+    for a, b in zip(bag, manifest):
+        assert [(lab['kind'], lab['location']) for lab in a['labels']] == \
+            [(lab['kind'], lab['location']) for lab in b['labels']]
+        for la, lb in zip(a['labels'], b['labels']):
+            # the bag's key-values are text with 6 significant digits
+            assert la['severity'] == pytest.approx(lb['severity'], rel=1e-5)
+            assert la['characteristic_frequency_hz'] == pytest.approx(
+                lb['characteristic_frequency_hz'], rel=1e-5)
+
+
 def test_zstd_bag_has_compressed_chunks_and_the_same_messages(dataset):
     root, plain, row = dataset
     bag = os.path.join(root, row['path.mcap'])

@@ -59,15 +59,20 @@ class LabelLog:
     Sink that keeps the fault-label timeline of a run.
 
     The labels are those the node and the bag writer publish on
-    ``fault_labels`` (``fault_topics.current_labels``), evaluated at the
-    last sample of every block with the block-mean motor speed; a new
+    ``fault_labels`` (``fault_topics.current_labels``), evaluated as the
+    bag writer does at the last sample of every block; a new
     entry ``{'t': s, 'labels': [...]}`` is kept whenever they change
     (``fault_topics.LabelTracker``).
     """
 
     def __init__(self, config):
+        from .. import fault_topics
         from ..fault_topics import current_labels, LabelTracker
         self._current = current_labels
+        # the speed the bag writer evaluates the labels at: its own rule
+        # where fault_topics has one (label_speed), else the block mean
+        self._speed = getattr(fault_topics, 'label_speed',
+                              lambda speed: float(np.mean(speed)))
         self._tracker = LabelTracker()
         self.timeline: List[Dict[str, Any]] = []
         self._speeds: List[float] = []
@@ -83,11 +88,11 @@ class LabelLog:
 
     def __call__(self, block, commands, model, rtf=0.0):
         """Evaluate the labels at the block's last sample."""
-        speed = float(np.mean(block['motor_speed']))
-        self._speeds.append(speed)
+        speed = self._speed(block['motor_speed'])
+        self._speeds.append(float(np.mean(block['motor_speed'])))
         self._lengths.append(len(block))
         end = block.start_index + len(block) - 1
-        self._add(model.config, end / block.rate, speed,
+        self._add(model.config, end / block.rate, float(speed),
                   block.start_index / block.rate)
 
     def steady_speed(self) -> float:
