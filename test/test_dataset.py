@@ -308,3 +308,24 @@ def test_cli_unwritable_out_and_unreachable_scheduler_are_one_line(tmp_path):
     assert res.returncode == 1, res.stderr
     assert res.stderr.startswith('error: ') and \
         res.stderr.strip().count('\n') == 0
+
+
+def test_labels_follow_the_speed_in_a_parquet_only_run(tmp_path):
+    # labels are evaluated once per block: with 1 s blocks (the old default
+    # without a bag) a 1 s run had one label, at the speed averaged over
+    # the run-up (8 % below the steady BPFO in a run with a load step)
+    from spindle_sim_ros.model import SpindleConfig
+    from spindle_sim_ros.model.faults import bearing_frequencies
+    doc = {'duration': 1.0, 'outputs': ['parquet'],
+           'fixed': {'fault.bearing_kind': 'outer'}}
+    build(expand(doc), str(tmp_path), workers=1, progress=False)
+    (row,) = read_manifest(str(tmp_path))
+    b = SpindleConfig().bearing
+    bpfo = bearing_frequencies(row['motor_speed_rpm'] / 60.0, b.n_balls,
+                               b.ball_diameter, b.pitch_diameter,
+                               b.contact_angle)['bpfo']
+    # rel: the label is at the last block's speed, the manifest's speed
+    # the mean of the last quarter (steady: they differ by the ripple)
+    assert row['fault.bearing.characteristic_frequency_hz'] == \
+        pytest.approx(bpfo, rel=0.005)
+    assert len(json.loads(row['labels'])) > 5

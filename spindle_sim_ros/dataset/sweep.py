@@ -262,7 +262,10 @@ def _options(doc, outputs, bad):
     if compression not in ('none', 'zstd'):
         raise bad(f'mcap.compression={compression!r}: expected none or '
                   'zstd')
-    block = doc.get('block_size', 1024 if 'mcap' in outputs else 25600)
+    # the node's block: the labels are evaluated once per block (every 40
+    # ms), in every format alike; larger blocks were no faster (0.19 against
+    # 0.24 CPU s for a 5 s Parquet run)
+    block = doc.get('block_size', 1024)
     _int(block, 'block_size', bad, lo=1)
     return {'mcap_compression': compression, 'block_size': block}
 
