@@ -45,7 +45,7 @@ def main(argv=None):
                         help='local worker processes (default: one per CPU)')
     parser.add_argument('--scheduler', metavar='ADDRESS',
                         help='run on a Dask distributed cluster, e.g. '
-                        'tcp://10.0.0.5:8786 (workers need this package '
+                        'tcp://scheduler-host:8786 (workers need this package '
                         'and DIR on a shared filesystem)')
     parser.add_argument('--json', action='store_true',
                         help='print the summary as JSON on stdout')
