@@ -87,6 +87,19 @@
       bearing_angle: 0.0  # [deg] [-180, 180] deg
       bearing_onset: 0.0  # [s] [0, 1e+06] s
       bearing_growth_rate: 0.0  # [m/s] [0, 0.001] m/s
+      unbalance_motor: 0.0  # [kg m] [0, 0.1] kg m
+      unbalance_motor_phase: 0.0  # [deg] [-180, 180] deg
+      unbalance_spindle: 0.0  # [kg m] [0, 0.1] kg m
+      unbalance_spindle_phase: 0.0  # [deg] [-180, 180] deg
+      unbalance_onset: 0.0  # [s] [0, 1e+06] s
+      unbalance_growth_rate: 0.0  # [1/s] [0, 10] 1/s
+      misalignment_offset: 0.0  # [m] [0, 0.005] m
+      misalignment_offset_angle: 0.0  # [deg] [-180, 180] deg
+      misalignment_angle: 0.0  # [deg] [0, 15] deg
+      misalignment_radius: 0.02  # [m] (0.001, 0.5] m
+      misalignment_stiffness: 200.0  # [N m/rad] [0, 1e+06] N m/rad
+      misalignment_onset: 0.0  # [s] [0, 1e+06] s
+      misalignment_growth_rate: 0.0  # [1/s] [0, 10] 1/s
     accel:
       seed: 0  # [0, 2.14748e+09]
       rb1_location: 'rb1'  # one of 'rb1', 'rb2'

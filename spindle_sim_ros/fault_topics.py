@@ -66,6 +66,7 @@ def label_values(label: Dict[str, object]) -> Dict[str, object]:
         'characteristic_frequency_hz')}
     for name, freq in label['frequencies_hz'].items():
         values[f'{name}_hz'] = float(freq)
+    values.update(label.get('details', {}))
     return values
 
 

@@ -313,12 +313,14 @@ def test_spall_integration_converges_at_second_order():
 
 
 def test_compiled_fault_kernel_matches_python_twin():
-    """With both faults on, the numba kernel equals its Python twin."""
+    """With every fault on, the numba kernel equals its Python twin."""
     if not kernel.COMPILED:
         pytest.skip('numba is not installed: only the twin exists')
     model = SpindleModel(SpindleConfig().replace(**{
         'fault.gear_kind': 'pit', 'fault.gear_wheel': 'wheel',
-        'fault.gear_tooth': 5, 'fault.bearing_kind': 'inner'}))
+        'fault.gear_tooth': 5, 'fault.bearing_kind': 'inner',
+        'fault.unbalance_motor': 1e-4, 'fault.unbalance_spindle': 2e-4,
+        'fault.misalignment_offset': 5e-4, 'fault.misalignment_angle': 3.0}))
     state = model.initial_state()
     model.run(0.2, state=state)
     st = model.structure

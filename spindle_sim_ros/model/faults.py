@@ -101,14 +101,14 @@ def shaft_frequency(config: SpindleConfig, location: str,
     config : SpindleConfig
         Configuration (gear base radii).
     location : str
-        ``'pinion'`` or ``'rb1'`` (motor shaft), ``'wheel'`` or ``'rb2'``
-        (spindle shaft).
+        ``'pinion'``, ``'rb1'`` or ``'motor'`` (motor shaft), ``'wheel'``,
+        ``'rb2'`` or ``'spindle'`` (spindle shaft).
     motor_speed : float
         Motor speed Omega, rad/s.
 
     """
     f = abs(motor_speed) / (2.0 * math.pi)
-    if location in ('wheel', 'rb2'):
+    if location in ('wheel', 'rb2', 'spindle'):
         g = config.gear
         return f * g.base_radius_pinion / g.base_radius_wheel
     return f
@@ -128,6 +128,29 @@ def bearing_depth(config: SpindleConfig, t: float) -> float:
     if f.bearing_kind == 'none' or t < f.bearing_onset:
         return 0.0
     return f.bearing_depth + f.bearing_growth_rate * (t - f.bearing_onset)
+
+
+def growth_factor(onset: float, rate: float, t: float) -> float:
+    """Return ``1 + rate (t - onset)``, or 0 before the onset."""
+    if t < onset:
+        return 0.0
+    return 1.0 + rate * (t - onset)
+
+
+def unbalance(config: SpindleConfig, t: float) -> Dict[str, float]:
+    """Return ``{'motor': m e, 'spindle': m e}`` at time t, kg m."""
+    f = config.fault
+    k = growth_factor(f.unbalance_onset, f.unbalance_growth_rate, t)
+    return {'motor': k * f.unbalance_motor,
+            'spindle': k * f.unbalance_spindle}
+
+
+def misalignment(config: SpindleConfig, t: float) -> Dict[str, float]:
+    """Return the coupling's ``offset`` (m) and ``angle`` (deg) at time t."""
+    f = config.fault
+    k = growth_factor(f.misalignment_onset, f.misalignment_growth_rate, t)
+    return {'offset': k * f.misalignment_offset,
+            'angle': min(k * f.misalignment_angle, 89.0)}
 
 
 def _static_load(config: SpindleConfig, location: str) -> np.ndarray:
@@ -192,7 +215,12 @@ class FaultSchedule:
         f = config.fault
         self.gear_active = f.gear_kind != 'none'
         self.bearing_active = f.bearing_kind != 'none'
-        self.any = self.gear_active or self.bearing_active
+        self.unbalance_active = f.unbalance_motor > 0.0 or \
+            f.unbalance_spindle > 0.0
+        self.misalignment_active = f.misalignment_stiffness > 0.0 and (
+            f.misalignment_offset > 0.0 or f.misalignment_angle > 0.0)
+        self.any = self.gear_active or self.bearing_active or \
+            self.unbalance_active or self.misalignment_active
         self._base = np.zeros(kernel.N_FAULT)
         self._base[kernel.F_BRG_DOF] = 1.0
         if self.bearing_active:
@@ -259,7 +287,28 @@ class FaultSchedule:
         if depth > 0.0:
             fp[kernel.F_BRG_ON] = 1.0
             fp[kernel.F_DEPTH] = depth
-        fp[kernel.F_ANY] = max(fp[kernel.F_GEAR_ON], fp[kernel.F_BRG_ON])
+        if self.unbalance_active:
+            me = unbalance(self.config, t)
+            if me['motor'] > 0.0 or me['spindle'] > 0.0:
+                fp[kernel.F_UNB_ON] = 1.0
+                fp[kernel.F_UNB1] = me['motor']
+                fp[kernel.F_UNB1_PH] = math.radians(f.unbalance_motor_phase)
+                fp[kernel.F_UNB2] = me['spindle']
+                fp[kernel.F_UNB2_PH] = math.radians(
+                    f.unbalance_spindle_phase)
+        if self.misalignment_active:
+            mis = misalignment(self.config, t)
+            if mis['offset'] > 0.0 or mis['angle'] > 0.0:
+                fp[kernel.F_MIS_ON] = 1.0
+                fp[kernel.F_MIS_K] = f.misalignment_stiffness
+                # below 1 so the drive point stays off the axis
+                fp[kernel.F_MIS_EPS] = min(
+                    mis['offset'] / f.misalignment_radius, 0.9)
+                fp[kernel.F_MIS_PSI] = math.radians(
+                    f.misalignment_offset_angle)
+                fp[kernel.F_MIS_COSG] = math.cos(math.radians(mis['angle']))
+        fp[kernel.F_ANY] = max(fp[kernel.F_GEAR_ON], fp[kernel.F_BRG_ON],
+                               fp[kernel.F_UNB_ON], fp[kernel.F_MIS_ON])
         return fp
 
     def breakpoints(self, start: int, stop: int, rate: float) -> List[int]:
@@ -275,7 +324,11 @@ class FaultSchedule:
         for active, onset, rate_ in (
                 (self.gear_active, f.gear_onset, f.gear_growth_rate),
                 (self.bearing_active, f.bearing_onset,
-                 f.bearing_growth_rate)):
+                 f.bearing_growth_rate),
+                (self.unbalance_active, f.unbalance_onset,
+                 f.unbalance_growth_rate),
+                (self.misalignment_active, f.misalignment_onset,
+                 f.misalignment_growth_rate)):
             if not active:
                 continue
             first = int(math.ceil(onset * rate - 1e-9))
@@ -315,7 +368,9 @@ def active_faults(config: SpindleConfig, t: float,
         ``characteristic_frequency_hz`` (gear: rotation frequency of the
         faulty gear, the sideband spacing; bearing: BPFO, BPFI or BSF of
         the faulty bearing) and ``frequencies_hz`` (every related
-        frequency: shaft, mesh, FTF, BPFO, BPFI, BSF).
+        frequency: shaft, mesh, FTF, BPFO, BPFI, BSF); optionally
+        ``details`` (further numbers, flattened into the label). The
+        shaft faults follow (:func:`shaft_fault_labels`).
 
     """
     f, g, b = config.fault, config.gear, config.bearing
@@ -347,4 +402,47 @@ def active_faults(config: SpindleConfig, t: float,
             'severity_units': 'm', 'onset': f.bearing_onset,
             'characteristic_frequency_hz': freqs[key],
             'frequencies_hz': freqs})
+    out.extend(shaft_fault_labels(config, t, motor_speed))
+    return out
+
+
+def shaft_fault_labels(config: SpindleConfig, t: float,
+                       motor_speed: float) -> List[Dict[str, object]]:
+    """
+    Return the labels of the unbalance and misalignment active at time t.
+
+    Unbalance: one label per shaft (``unbalance_motor``,
+    ``unbalance_spindle``), severity m e in kg m, characteristic frequency
+    1x of that shaft, ``details`` ``force_n`` the m e Omega^2 amplitude at
+    the current speed. Misalignment (``misalignment``): severity the
+    parallel offset in m (``details`` ``angle_deg``), characteristic frequency 2x of the motor
+    shaft, with 1x and 4x.
+    """
+    f = config.fault
+    out = []
+    if f.unbalance_motor > 0.0 or f.unbalance_spindle > 0.0:
+        for shaft, me in unbalance(config, t).items():
+            if me <= 0.0:
+                continue
+            fs = shaft_frequency(config, shaft, motor_speed)
+            out.append({
+                'name': f'unbalance_{shaft}', 'kind': 'unbalance',
+                'location': f'{shaft} shaft', 'severity': me,
+                'severity_units': 'kg m', 'onset': f.unbalance_onset,
+                'characteristic_frequency_hz': fs,
+                'frequencies_hz': {'shaft': fs},
+                'details': {'force_n': me * (2.0 * math.pi * fs) ** 2}})
+    mis = misalignment(config, t)
+    if f.misalignment_stiffness > 0.0 and (
+            mis['offset'] > 0.0 or mis['angle'] > 0.0):
+        fs = shaft_frequency(config, 'motor', motor_speed)
+        out.append({
+            'name': 'misalignment', 'kind': 'misalignment',
+            'location': 'motor-pinion coupling',
+            'severity': mis['offset'], 'severity_units': 'm',
+            'details': {'angle_deg': mis['angle']},
+            'onset': f.misalignment_onset,
+            'characteristic_frequency_hz': 2.0 * fs,
+            'frequencies_hz': {'shaft': fs, 'twice_shaft': 2.0 * fs,
+                               'four_times_shaft': 4.0 * fs}})
     return out

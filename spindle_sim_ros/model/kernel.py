@@ -39,7 +39,9 @@ while the faulty tooth pair is in contact, so it stays inside the
 rank-one term; a bearing spall adds the force that the lost ball
 deflection of eq. 8 removes from the Hertz force of eq. 4
 (``spall_force_py``), evaluated explicitly at a displacement predicted to
-the end of the step. All fault
+the end of the step; unbalance and coupling misalignment add forces
+that depend on the rigid rotation only (``shaft_fault_force_py``). All
+fault
 terms sit behind one branch on ``fp[F_ANY]``: the healthy step costs what
 it did before.
 """
@@ -98,7 +100,12 @@ CHANNEL_UNITS = {
  F_Z2, F_BRG_ON, F_BRG_DOF, F_BRG_KIND, F_DEPTH, F_WIDTH, F_ANGLE,
  F_NBALLS, F_KH, F_CLR, F_COS_CA, F_OFF_X, F_OFF_Y, F_CAGE, F_SPIN,
  F_SHAFT, F_SX, F_SY) = range(24)
-N_FAULT = 24
+# shaft faults (faults.FaultSchedule): unbalance m e (kg m) and phase (rad)
+# of the motor and spindle shafts; coupling misalignment: k_c (N m/rad),
+# drive-point eccentricity delta / R, offset direction (rad), cos(gamma)
+(F_UNB_ON, F_UNB1, F_UNB1_PH, F_UNB2, F_UNB2_PH, F_MIS_ON, F_MIS_K,
+ F_MIS_EPS, F_MIS_PSI, F_MIS_COSG) = range(24, 34)
+N_FAULT = 34
 # bearing spall kinds (F_BRG_KIND)
 SPALL_OUTER, SPALL_INNER, SPALL_BALL = 1, 2, 3
 
@@ -273,6 +280,77 @@ def spall_force_py(u, phi, fp, force):
     return removed
 
 
+def wrap_angle_py(a):
+    """Return ``a`` wrapped to [-pi, pi), rad."""
+    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+
+
+def shaft_fault_force_py(phi, omega, alpha, p, fp, f):
+    """
+    Add the unbalance and coupling misalignment forcing to ``f``.
+
+    Unbalance: a mass m at radius e on a shaft turning at angle theta
+    pushes the shaft with ``m e (theta'^2 cos(theta + phase) + theta''
+    sin(...), theta'^2 sin(...) - theta'' cos(...))``, on (x1, y1) for the
+    motor shaft (theta = phi) and (x2, y2) for the spindle shaft (theta =
+    -rho phi, the DOF convention of ``structure``).
+
+    Misalignment: the coupling turns the pinion end by ``theta + dtheta``,
+    with the angle error of a drive point at eccentricity ``eps = delta /
+    R`` (parallel offset) and of a Cardan joint at angle gamma (angular
+    misalignment; Xu & Marangoni 1994 model a misaligned flexible coupling
+    this way)::
+
+        dtheta = arg(e^{i x} - eps) - x                  (x = phi - psi)
+               + atan2(sin phi, cos gamma cos phi) - phi
+               = sum_n eps^n / n sin(n x) + sum_n q^n / n sin(2 n phi),
+
+    ``q = tan^2(gamma / 2)``; the flexible element of stiffness k_c turns
+    it into the torque pair ``k_c dtheta`` on th12 and ``-k_c dtheta`` on
+    th11 (no rigid share: r . F = 0).
+
+    Parameters
+    ----------
+    phi, omega, alpha : float
+        Rigid motor angle (rad), speed (rad/s), acceleration (rad/s^2).
+    p, fp : ndarray
+        Model constants (``P_*``) and fault vector (``F_*``).
+    f : ndarray, shape (8,)
+        Generalised forces, N and N m; added to in place.
+
+    Returns
+    -------
+    float
+        The misalignment torque k_c dtheta, N m (0 without one).
+
+    """
+    if fp[F_UNB_ON] > 0.5:
+        w2 = omega * omega
+        th = phi + fp[F_UNB1_PH]
+        c = math.cos(th)
+        s = math.sin(th)
+        f[1] += fp[F_UNB1] * (w2 * c + alpha * s)
+        f[2] += fp[F_UNB1] * (w2 * s - alpha * c)
+        rho = p[P_RHO]
+        w2 = rho * rho * w2
+        a2 = -rho * alpha
+        th = -rho * phi + fp[F_UNB2_PH]
+        c = math.cos(th)
+        s = math.sin(th)
+        f[5] += fp[F_UNB2] * (w2 * c + a2 * s)
+        f[6] += fp[F_UNB2] * (w2 * s - a2 * c)
+    torque = 0.0
+    if fp[F_MIS_ON] > 0.5:
+        x = phi - fp[F_MIS_PSI]
+        d_par = math.atan2(math.sin(x), math.cos(x) - fp[F_MIS_EPS]) - x
+        d_ang = math.atan2(math.sin(phi), fp[F_MIS_COSG] * math.cos(phi)) \
+            - phi
+        torque = fp[F_MIS_K] * wrap_angle(d_par + d_ang)
+        f[0] -= torque
+        f[3] += torque
+    return torque
+
+
 def drive_torques_py(omega, p, cmd):
     """Return (motor torque, load torque) at a motor speed, N m."""
     cm = 0.0
@@ -335,6 +413,8 @@ def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x, fp):
         dof = int(fp[F_BRG_DOF])
         f[dof] += fb[0]
         f[dof + 1] += fb[1]
+    if fp[F_UNB_ON] > 0.5 or fp[F_MIS_ON] > 0.5:
+        shaft_fault_force(x[X_PHI], omega, x[X_ALPHA], p, fp, f)
     beta = p[P_BETA]
     y = np.zeros(8)
     gy = 0.0
@@ -399,6 +479,7 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
     any_fault = fp[F_ANY] > 0.5
     gear_on = fp[F_GEAR_ON] > 0.5
     brg_on = fp[F_BRG_ON] > 0.5
+    shaft_on = fp[F_UNB_ON] > 0.5 or fp[F_MIS_ON] > 0.5
     dof = int(fp[F_BRG_DOF])
     fb = np.zeros(2)
     u_pred = np.zeros(8)
@@ -472,6 +553,13 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
                     spall = spall_force(u_pred, phi, fp, fb)
                     f[dof] += fb[0]
                     f[dof + 1] += fb[1]
+                if shaft_on:
+                    # speed and acceleration of the rigid rotation at the
+                    # step's end, consistent with phi above
+                    om_t = om0 + al0 * tau + \
+                        (al_new - al0) * tau * tau / (2.0 * h)
+                    al_t = al0 + theta * (al_new - al0)
+                    shaft_fault_force(phi, om_t, al_t, p, fp, f)
             # right-hand side of Newmark (gamma = 1/2, beta_N = 1/4) with
             # C = beta K(t): f + M (a0 u + a2 v + a) + beta K (a1 u + v)
             gy = 0.0
@@ -519,6 +607,8 @@ raised_step = raised_step_py
 tooth_pair_stiffness = tooth_pair_stiffness_py
 gear_fault_loss = gear_fault_loss_py
 spall_force = spall_force_py
+wrap_angle = wrap_angle_py
+shaft_fault_force = shaft_fault_force_py
 
 
 def _compile():
@@ -549,7 +639,9 @@ def _compile():
                      ('raised_step', raised_step_py),
                      ('tooth_pair_stiffness', tooth_pair_stiffness_py),
                      ('gear_fault_loss', gear_fault_loss_py),
-                     ('spall_force', spall_force_py)):
+                     ('spall_force', spall_force_py),
+                     ('wrap_angle', wrap_angle_py),
+                     ('shaft_fault_force', shaft_fault_force_py)):
         namespace[name] = jit(fn)
     return jit(advance_py), jit(consistent_state_py)
 

@@ -387,6 +387,53 @@ class FaultParams:
     bearing_growth_rate: float = spec(
         0.0, 'm/s', 'growth of the spall depth per second after the onset',
         0.0, 1e-3, runtime=True)
+    unbalance_motor: float = spec(
+        0.0, 'kg m', 'unbalance m e of the motor (pinion) shaft: a mass m at '
+        'radius e rotating with it, force m e Omega^2 on x1, y1; 0: none',
+        0.0, 0.1, runtime=True)
+    unbalance_motor_phase: float = spec(
+        0.0, 'deg', 'angle of the motor shaft unbalance from the x axis at '
+        'motor angle 0', -180.0, 180.0, runtime=True)
+    unbalance_spindle: float = spec(
+        0.0, 'kg m', 'unbalance m e of the spindle (wheel) shaft, force on '
+        'x2, y2; 0: none', 0.0, 0.1, runtime=True)
+    unbalance_spindle_phase: float = spec(
+        0.0, 'deg', 'angle of the spindle shaft unbalance from the x axis '
+        'at spindle angle 0 (the spindle turns clockwise in the x-y plane '
+        'when the motor turns counter-clockwise)', -180.0, 180.0,
+        runtime=True)
+    unbalance_onset: float = spec(0.0, 's', 'time from which the unbalance '
+                                  'is present', 0.0, 1e6, runtime=True)
+    unbalance_growth_rate: float = spec(
+        0.0, '1/s', 'relative growth of both unbalances per second after '
+        'the onset: m e (t) = m e (1 + rate (t - onset))', 0.0, 10.0,
+        runtime=True)
+    misalignment_offset: float = spec(
+        0.0, 'm', 'parallel offset of the pinion shaft axis from the motor '
+        'axis at the motor-pinion coupling; 0 with misalignment_angle 0: '
+        'aligned', 0.0, 5e-3, runtime=True)
+    misalignment_offset_angle: float = spec(
+        0.0, 'deg', 'direction of the parallel offset from the x axis',
+        -180.0, 180.0, runtime=True)
+    misalignment_angle: float = spec(
+        0.0, 'deg', 'angular misalignment gamma between the motor and '
+        'pinion shaft axes (the Cardan joint angle of the coupling model)',
+        0.0, 15.0, runtime=True)
+    misalignment_radius: float = spec(
+        0.02, 'm', 'drive radius R of the coupling: the offset acts as the '
+        'eccentricity delta / R of its drive point', 1e-3, 0.5,
+        lo_open=True, runtime=True)
+    misalignment_stiffness: float = spec(
+        200.0, 'N m/rad', 'torsional stiffness k_c of the flexible coupling '
+        'element, through which the misalignment angle error acts as the '
+        'torque k_c dtheta(theta) between th11 and th12', 0.0, 1e6,
+        runtime=True)
+    misalignment_onset: float = spec(0.0, 's', 'time from which the '
+                                     'misalignment is present', 0.0, 1e6,
+                                     runtime=True)
+    misalignment_growth_rate: float = spec(
+        0.0, '1/s', 'relative growth of offset and angle per second after '
+        'the onset', 0.0, 10.0, runtime=True)
 
 
 COMPONENTS: Dict[str, type] = {
