@@ -100,6 +100,14 @@
       misalignment_stiffness: 200.0  # [N m/rad] [0, 1e+06] N m/rad
       misalignment_onset: 0.0  # [s] [0, 1e+06] s
       misalignment_growth_rate: 0.0  # [1/s] [0, 10] 1/s
+      looseness_location: 'none'  # one of 'none', 'rb1', 'rb2'
+      looseness_clearance: 5.0e-05  # [m] [0, 0.002] m
+      looseness_mass: 2.0  # [kg] [0.05, 100] kg
+      looseness_preload: 10.0  # [N] [0, 10000] N
+      looseness_contact_stiffness: 1000000000.0  # [N/m] [1e+06, 1e+10] N/m
+      looseness_contact_damping: 0.2  # [0, 1]
+      looseness_onset: 0.0  # [s] [0, 1e+06] s
+      looseness_growth_rate: 0.0  # [m/s] [0, 0.001] m/s
     accel:
       seed: 0  # [0, 2.14748e+09]
       rb1_location: 'rb1'  # one of 'rb1', 'rb2'

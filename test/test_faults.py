@@ -320,7 +320,9 @@ def test_compiled_fault_kernel_matches_python_twin():
         'fault.gear_kind': 'pit', 'fault.gear_wheel': 'wheel',
         'fault.gear_tooth': 5, 'fault.bearing_kind': 'inner',
         'fault.unbalance_motor': 1e-4, 'fault.unbalance_spindle': 2e-4,
-        'fault.misalignment_offset': 5e-4, 'fault.misalignment_angle': 3.0}))
+        'fault.misalignment_offset': 5e-4, 'fault.misalignment_angle': 3.0,
+        'fault.looseness_location': 'rb1', 'fault.looseness_preload': 1.0,
+        'fault.looseness_clearance': 1e-7}))
     state = model.initial_state()
     model.run(0.2, state=state)
     st = model.structure

@@ -31,7 +31,7 @@ import math
 import numpy as np
 import pytest
 
-from spindle_sim_ros.model import SpindleConfig, SpindleModel
+from spindle_sim_ros.model import kernel, SpindleConfig, SpindleModel
 from spindle_sim_ros.model.faults import active_faults, FaultSchedule
 
 _RUNS = {}
@@ -237,7 +237,75 @@ def test_shaft_fault_labels_follow_speed_and_growth():
         2.0 * 50.0 / (2.0 * math.pi), rel=1e-12)
     fp = FaultSchedule(config).vector(3.0)
     # the kernel's vector carries what the label says
-    from spindle_sim_ros.model import kernel
     assert fp[kernel.F_UNB1] == unb['severity']
     assert fp[kernel.F_MIS_COSG] == pytest.approx(math.cos(math.radians(2.0)),
                                                   rel=1e-12)
+
+
+# -- looseness ------------------------------------------------------------
+
+#: an unbalance of 0.3 kg mm on the motor shaft (6.8 N at 1440 rpm) and a
+#: housing of RB1 held on its seat by 3 N: the forcing lifts it off (6.8 N
+#: > 3 N) and it bounces (the bouncing-ball problem, ratio 2.3)
+LOOSE = {'fault.unbalance_motor': 3e-4, 'fault.looseness_location': 'rb1',
+         'fault.looseness_preload': 3.0}
+
+
+def loose_lines(clearance):
+    """Return {order: |line| / |1x|} across the load, and the signals."""
+    model, sig = steady({**LOOSE, 'fault.looseness_clearance': clearance},
+                        duration=3.0)
+    tx, ty = model.faults.vector(1.0)[[kernel.F_LOOSE_TX,
+                                       kernel.F_LOOSE_TY]]
+    d = tx * sig['rb1_x'] + ty * sig['rb1_y']
+    # whole pairs of revolutions of the motor shaft: 0.5x falls on a bin
+    theta = 0.5 * sig['motor_angle']
+    amps = {k: abs(order_amplitude(d - d.mean(), theta, 2 * k))
+            for k in (0.5, 1.0, 1.5, 2.0)}
+    return {k: a / amps[1.0] for k, a in amps.items()}, d
+
+
+def test_looseness_subharmonics_only_above_the_clearance_threshold():
+    """0.5x, 1.5x appear only above a clearance; 1x harmonics at both."""
+    small, d_small = loose_lines(1e-4)
+    large, d_large = loose_lines(1e-3)
+    # below the threshold (between 0.15 and 0.2 mm here, measured) the
+    # housing rattles once per revolution: harmonics, and no 0.5x / 1.5x
+    # above the 1e-3 of numerical and start-up residue
+    assert small[2.0] > 0.1
+    assert small[0.5] < 2e-3 and small[1.5] < 2e-3
+    # above it the housing lands every other revolution (period doubling):
+    # 0.34 and 0.10 of 1x measured
+    assert large[0.5] > 0.1 and large[1.5] > 0.03
+    assert large[2.0] > 0.02
+    # bounded: the shaft stays within the clearance and the contacts
+    for d, clr in ((d_small, 1e-4), (d_large, 1e-3)):
+        assert np.isfinite(d).all()
+        assert np.ptp(d) < clr + 1e-5
+    LOOSE_FIGURES.update({'0.1 mm': small, '1 mm': large})
+
+
+LOOSE_FIGURES = {}
+
+
+def test_loose_housing_step_is_implicit_and_converges():
+    """Halving the step changes the period-doubled lines by a few %."""
+    fine = {**LOOSE, 'fault.looseness_clearance': 1e-3,
+            'integrator.oversampling': 8}
+    model, sig = steady(fine, duration=3.0)
+    tx, ty = model.faults.vector(1.0)[[kernel.F_LOOSE_TX,
+                                       kernel.F_LOOSE_TY]]
+    d = tx * sig['rb1_x'] + ty * sig['rb1_y']
+    theta = 0.5 * sig['motor_angle']
+    half = abs(order_amplitude(d - d.mean(), theta, 1)) / abs(
+        order_amplitude(d - d.mean(), theta, 2))
+    coarse, _ = loose_lines(1e-3)
+    # an impact oscillator: the contact instants move with the step, so
+    # the lines converge to first order near the impacts (5 % measured)
+    assert half == pytest.approx(coarse[0.5], rel=0.1)
+
+
+def test_report_looseness():
+    """Print the measured line ratios (run with -s)."""
+    for key, lines in LOOSE_FIGURES.items():
+        print('looseness', key, {k: round(v, 5) for k, v in lines.items()})

@@ -153,6 +153,28 @@ def misalignment(config: SpindleConfig, t: float) -> Dict[str, float]:
             'angle': min(k * f.misalignment_angle, 89.0)}
 
 
+def looseness_clearance(config: SpindleConfig, t: float) -> float:
+    """Return the loose housing's clearance at time t, m (0: not loose)."""
+    f = config.fault
+    if f.looseness_location == 'none' or t < f.looseness_onset:
+        return 0.0
+    return f.looseness_clearance + f.looseness_growth_rate * (
+        t - f.looseness_onset)
+
+
+def loose_direction(config: SpindleConfig) -> np.ndarray:
+    """
+    Return the unit vector along which a loose housing moves (x, y).
+
+    Across the static load, i.e. across the line of action: the mesh
+    holds the shaft along the line of action and presses the housing onto
+    its seat there, so a loose housing can only move across it; the seat
+    is on the positive side.
+    """
+    alpha = math.radians(config.gear.pressure_angle)
+    return np.array([math.cos(alpha), -math.sin(alpha)])
+
+
 def _static_load(config: SpindleConfig, location: str) -> np.ndarray:
     # as structure.build_structure: the mesh pushes the pinion against the
     # line of action and the wheel along it
@@ -219,8 +241,10 @@ class FaultSchedule:
             f.unbalance_spindle > 0.0
         self.misalignment_active = f.misalignment_stiffness > 0.0 and (
             f.misalignment_offset > 0.0 or f.misalignment_angle > 0.0)
+        self.looseness_active = f.looseness_location != 'none'
         self.any = self.gear_active or self.bearing_active or \
-            self.unbalance_active or self.misalignment_active
+            self.unbalance_active or self.misalignment_active or \
+            self.looseness_active
         self._base = np.zeros(kernel.N_FAULT)
         self._base[kernel.F_BRG_DOF] = 1.0
         if self.bearing_active:
@@ -307,9 +331,32 @@ class FaultSchedule:
                 fp[kernel.F_MIS_PSI] = math.radians(
                     f.misalignment_offset_angle)
                 fp[kernel.F_MIS_COSG] = math.cos(math.radians(mis['angle']))
+        if self.looseness_active and t >= f.looseness_onset:
+            self._looseness(fp, t)
         fp[kernel.F_ANY] = max(fp[kernel.F_GEAR_ON], fp[kernel.F_BRG_ON],
-                               fp[kernel.F_UNB_ON], fp[kernel.F_MIS_ON])
+                               fp[kernel.F_UNB_ON], fp[kernel.F_MIS_ON],
+                               fp[kernel.F_LOOSE_ON])
         return fp
+
+    def _looseness(self, fp: np.ndarray, t: float) -> None:
+        f = self.config.fault
+        loc = f.looseness_location
+        tvec = loose_direction(self.config)
+        if self._structure is None:
+            k_b = structure_bearing(self.config, loc)
+        else:
+            k_b = self._structure.bearing_rb1 if loc == 'rb1' else \
+                self._structure.bearing_rb2
+        fp[kernel.F_LOOSE_ON] = 1.0
+        fp[kernel.F_LOOSE_DOF] = 1.0 if loc == 'rb1' else 5.0
+        fp[kernel.F_LOOSE_TX], fp[kernel.F_LOOSE_TY] = tvec
+        fp[kernel.F_LOOSE_KT] = float(tvec @ k_b @ tvec)
+        fp[kernel.F_LOOSE_KF] = f.looseness_contact_stiffness
+        fp[kernel.F_LOOSE_CLR] = looseness_clearance(self.config, t)
+        fp[kernel.F_LOOSE_M] = f.looseness_mass
+        fp[kernel.F_LOOSE_P] = f.looseness_preload
+        fp[kernel.F_LOOSE_CF] = 2.0 * f.looseness_contact_damping * \
+            math.sqrt(f.looseness_contact_stiffness * f.looseness_mass)
 
     def breakpoints(self, start: int, stop: int, rate: float) -> List[int]:
         """
@@ -328,7 +375,9 @@ class FaultSchedule:
                 (self.unbalance_active, f.unbalance_onset,
                  f.unbalance_growth_rate),
                 (self.misalignment_active, f.misalignment_onset,
-                 f.misalignment_growth_rate)):
+                 f.misalignment_growth_rate),
+                (self.looseness_active, f.looseness_onset,
+                 f.looseness_growth_rate)):
             if not active:
                 continue
             first = int(math.ceil(onset * rate - 1e-9))
@@ -416,7 +465,9 @@ def shaft_fault_labels(config: SpindleConfig, t: float,
     1x of that shaft, ``details`` ``force_n`` the m e Omega^2 amplitude at
     the current speed. Misalignment (``misalignment``): severity the
     parallel offset in m (``details`` ``angle_deg``), characteristic frequency 2x of the motor
-    shaft, with 1x and 4x.
+    shaft, with 1x and 4x. Looseness (``looseness``): severity the
+    clearance in m, characteristic frequency 0.5x of that bearing's shaft
+    (where the subharmonics start), with 1x, 1.5x and 2x.
     """
     f = config.fault
     out = []
@@ -445,4 +496,16 @@ def shaft_fault_labels(config: SpindleConfig, t: float,
             'characteristic_frequency_hz': 2.0 * fs,
             'frequencies_hz': {'shaft': fs, 'twice_shaft': 2.0 * fs,
                                'four_times_shaft': 4.0 * fs}})
+    clr = looseness_clearance(config, t)
+    if f.looseness_location != 'none' and t >= f.looseness_onset:
+        fs = shaft_frequency(config, f.looseness_location, motor_speed)
+        out.append({
+            'name': 'looseness', 'kind': 'looseness',
+            'location': f'{f.looseness_location} housing',
+            'severity': clr, 'severity_units': 'm',
+            'onset': f.looseness_onset,
+            'characteristic_frequency_hz': 0.5 * fs,
+            'frequencies_hz': {'shaft': fs, 'half_shaft': 0.5 * fs,
+                               'one_and_half_shaft': 1.5 * fs,
+                               'twice_shaft': 2.0 * fs}})
     return out

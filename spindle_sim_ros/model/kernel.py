@@ -72,7 +72,10 @@ X_PHI, X_OMEGA, X_ALPHA = 0, 1, 2
 X_U, X_V, X_A = 3, 11, 19
 X_CM, X_TL, X_KE = 27, 28, 29
 X_GEAR_LOSS, X_SPALL = 30, 31
-N_STATE = 32
+# the loose housing (faults: looseness): displacement along its loose
+# direction (positive into its seat), velocity, acceleration
+X_HS, X_HV, X_HA = 32, 33, 34
+N_STATE = 35
 
 # K0 couples only these pairs of DOFs (shaft torsion, bearing x-y), so K0
 # and the Newmark matrix a0 M + s K0 are block diagonal in 2x2 blocks
@@ -105,7 +108,13 @@ CHANNEL_UNITS = {
 # drive-point eccentricity delta / R, offset direction (rad), cos(gamma)
 (F_UNB_ON, F_UNB1, F_UNB1_PH, F_UNB2, F_UNB2_PH, F_MIS_ON, F_MIS_K,
  F_MIS_EPS, F_MIS_PSI, F_MIS_COSG) = range(24, 34)
-N_FAULT = 34
+# loose bearing housing: its bearing's first DOF, the loose direction
+# (unit vector in the bearing's x-y), the bearing stiffness along it
+# (N/m), the contact stiffness (N/m), clearance (m), housing mass (kg),
+# the preload pressing it onto its seat (N), the contact damping (N s/m)
+(F_LOOSE_ON, F_LOOSE_DOF, F_LOOSE_TX, F_LOOSE_TY, F_LOOSE_KT, F_LOOSE_KF,
+ F_LOOSE_CLR, F_LOOSE_M, F_LOOSE_P, F_LOOSE_CF) = range(34, 44)
+N_FAULT = 44
 # bearing spall kinds (F_BRG_KIND)
 SPALL_OUTER, SPALL_INNER, SPALL_BALL = 1, 2, 3
 
@@ -351,6 +360,58 @@ def shaft_fault_force_py(phi, omega, alpha, p, fp, f):
     return torque
 
 
+def contact_force_py(h, hv, kf, cf, clr):
+    """
+    Return the force of the seat and bolt heads on a loose housing, N.
+
+    Kelvin-Voigt contacts on both sides of the clearance, h positive into
+    the seat: ``max(0, kf h + cf h')`` on the seat (h > 0), nothing across
+    the clearance (``-clr <= h <= 0``), ``min(0, kf (h + clr) + cf h')``
+    against the bolt heads. The clamp keeps a contact from pulling.
+    """
+    if h > 0.0:
+        return max(0.0, kf * h + cf * hv)
+    if h < -clr:
+        return min(0.0, kf * (h + clr) + cf * hv)
+    return 0.0
+
+
+def housing_solve_py(rhs, a, ke, b0, cf, clr, a1):
+    """
+    Return the housing displacement h of one Newmark step.
+
+    Solves ``a h + S(h) = rhs`` with ``S`` the contact force at the step's
+    end, its velocity ``a1 h - b0`` (Newmark) inserted, so ``S = max(0,
+    ke h + sa)`` on the seat and ``min(0, ke (h + clr) + sb)`` on the
+    bolt heads, ``ke = kf + a1 cf`` and ``sa``, ``sb`` the damping forces
+    at the two contact points. With ``a > 0`` the left side increases
+    strictly with h (S never decreases; where a contact starts with an
+    approach velocity it jumps, and a root inside the jump is h at the
+    contact point), so the root is unique and found in closed form on its
+    segment: no iteration.
+    """
+    sa = -cf * b0
+    if rhs > 0.0:
+        # the seat side
+        if sa >= 0.0:
+            if rhs <= sa:
+                return 0.0
+            return (rhs - sa) / (a + ke)
+        if rhs <= -a * sa / ke:
+            return rhs / a
+        return (rhs - sa) / (a + ke)
+    if rhs >= -a * clr:
+        return rhs / a
+    sb = cf * (-a1 * clr - b0)
+    if sb <= 0.0:
+        if rhs >= -a * clr + sb:
+            return -clr
+        return (rhs - ke * clr - sb) / (a + ke)
+    if rhs >= -a * (clr + sb / ke):
+        return rhs / a
+    return (rhs - ke * clr - sb) / (a + ke)
+
+
 def drive_torques_py(omega, p, cmd):
     """Return (motor torque, load torque) at a motor speed, N m."""
     cm = 0.0
@@ -416,6 +477,22 @@ def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x, fp):
     if fp[F_UNB_ON] > 0.5 or fp[F_MIS_ON] > 0.5:
         shaft_fault_force(x[X_PHI], omega, x[X_ALPHA], p, fp, f)
     beta = p[P_BETA]
+    if fp[F_LOOSE_ON] > 0.5:
+        # the bearing spring along the loose direction ends on the housing
+        # (displacement h) instead of the ground
+        ld = int(fp[F_LOOSE_DOF])
+        tx = fp[F_LOOSE_TX]
+        ty = fp[F_LOOSE_TY]
+        kt = fp[F_LOOSE_KT]
+        d = tx * x[X_U + ld] + ty * x[X_U + ld + 1]
+        vd = tx * x[X_V + ld] + ty * x[X_V + ld + 1]
+        fs = kt * (x[X_HS] + beta * x[X_HV])
+        f[ld] += fs * tx
+        f[ld + 1] += fs * ty
+        x[X_HA] = (kt * (d - x[X_HS]) + beta * kt * (vd - x[X_HV])
+                   - contact_force(x[X_HS], x[X_HV], fp[F_LOOSE_KF],
+                                   fp[F_LOOSE_CF], fp[F_LOOSE_CLR])
+                   + fp[F_LOOSE_P]) / fp[F_LOOSE_M]
     y = np.zeros(8)
     gy = 0.0
     for i in range(8):
@@ -480,7 +557,19 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
     gear_on = fp[F_GEAR_ON] > 0.5
     brg_on = fp[F_BRG_ON] > 0.5
     shaft_on = fp[F_UNB_ON] > 0.5 or fp[F_MIS_ON] > 0.5
+    loose_on = fp[F_LOOSE_ON] > 0.5
     dof = int(fp[F_BRG_DOF])
+    ld = int(fp[F_LOOSE_DOF])
+    tx = fp[F_LOOSE_TX]
+    ty = fp[F_LOOSE_TY]
+    kt = fp[F_LOOSE_KT]
+    hs = x[X_HS]
+    hv = x[X_HV]
+    ha = x[X_HA]
+    et = np.zeros(8)
+    et[ld] = tx
+    et[ld + 1] = ty
+    zt = np.zeros(8)
     fb = np.zeros(2)
     u_pred = np.zeros(8)
     f = np.zeros(8)
@@ -577,8 +666,46 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
                 gx += g[i] * xs[i]
             s_mesh = s_fac * ke
             corr = s_mesh * gx / (1.0 + s_mesh * gw)
+            fs = 0.0
+            if loose_on:
+                # the housing force fs on the shaft along (tx, ty) is an
+                # unknown of the step: u = u_lin + fs z, z the step's
+                # response to a unit force there (Sherman-Morrison as
+                # above), and the housing's own Newmark equation with the
+                # piecewise-linear contact becomes one scalar, strictly
+                # monotone equation (housing_solve): the step stays fully
+                # implicit, with no iteration to converge
+                block_product(ainv, et, zt)
+                gz = 0.0
+                for i in range(8):
+                    gz += g[i] * zt[i]
+                cz = s_mesh * gz / (1.0 + s_mesh * gw)
+                q = tx * (zt[ld] - cz * w[ld]) + ty * (zt[ld + 1] -
+                                                       cz * w[ld + 1])
+                d0 = tx * (xs[ld] - corr * w[ld]) + \
+                    ty * (xs[ld + 1] - corr * w[ld + 1])
+                d = tx * u[ld] + ty * u[ld + 1]
+                vd = tx * v[ld] + ty * v[ld + 1]
+                s_h = kt * s_fac
+                s0 = beta * kt * (a1 * hs + hv)
+                mh = fp[F_LOOSE_M]
+                rhs = mh * (a0 * hs + a2 * hv + ha) + s_h * (d0 - q * s0) \
+                    - beta * kt * (a1 * (d - hs) + vd - hv) + fp[F_LOOSE_P]
+                cf = fp[F_LOOSE_CF]
+                hn = housing_solve(rhs, mh * a0 + s_h * (1.0 - q * s_h),
+                                   fp[F_LOOSE_KF] + a1 * cf, a1 * hs + hv,
+                                   cf, fp[F_LOOSE_CLR], a1)
+                han = a0 * (hn - hs) - a2 * hv - ha
+                hv += 0.5 * dt * (ha + han)
+                hs = hn
+                ha = han
+                fs = s_h * hn - s0
+                for i in range(8):
+                    zt[i] = fs * (zt[i] - cz * w[i])
             for i in range(8):
                 un = xs[i] - corr * w[i]
+                if loose_on:
+                    un += zt[i]
                 an = a0 * (un - u[i]) - a2 * v[i] - acc[i]
                 v[i] += 0.5 * dt * (acc[i] + an)
                 u[i] = un
@@ -593,6 +720,9 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
     x[X_KE] = ke
     x[X_GEAR_LOSS] = gear_loss
     x[X_SPALL] = spall
+    x[X_HS] = hs
+    x[X_HV] = hv
+    x[X_HA] = ha
     for i in range(8):
         x[X_U + i] = u[i]
         x[X_V + i] = v[i]
@@ -609,6 +739,8 @@ gear_fault_loss = gear_fault_loss_py
 spall_force = spall_force_py
 wrap_angle = wrap_angle_py
 shaft_fault_force = shaft_fault_force_py
+contact_force = contact_force_py
+housing_solve = housing_solve_py
 
 
 def _compile():
@@ -641,7 +773,9 @@ def _compile():
                      ('gear_fault_loss', gear_fault_loss_py),
                      ('spall_force', spall_force_py),
                      ('wrap_angle', wrap_angle_py),
-                     ('shaft_fault_force', shaft_fault_force_py)):
+                     ('shaft_fault_force', shaft_fault_force_py),
+                     ('contact_force', contact_force_py),
+                     ('housing_solve', housing_solve_py)):
         namespace[name] = jit(fn)
     return jit(advance_py), jit(consistent_state_py)
 

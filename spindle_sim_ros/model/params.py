@@ -434,6 +434,31 @@ class FaultParams:
     misalignment_growth_rate: float = spec(
         0.0, '1/s', 'relative growth of offset and angle per second after '
         'the onset', 0.0, 10.0, runtime=True)
+    looseness_location: str = spec(
+        'none', '', "bearing whose housing is loose on its seat: 'rb1', "
+        "'rb2'; 'none' for tight housings", runtime=True,
+        choices=('none', 'rb1', 'rb2'))
+    looseness_clearance: float = spec(
+        50e-6, 'm', 'free travel of the loose housing between its seat and '
+        'the loosened bolt heads, across the static load (the direction '
+        'the mesh does not hold)', 0.0, 2e-3, runtime=True)
+    looseness_mass: float = spec(2.0, 'kg', 'mass of the loose bearing '
+                                 'housing', 0.05, 100.0, runtime=True)
+    looseness_preload: float = spec(
+        10.0, 'N', 'force still pressing the housing onto its seat (weight, '
+        'what is left of the bolt clamp)', 0.0, 1e4, runtime=True)
+    looseness_contact_stiffness: float = spec(
+        1e9, 'N/m', 'stiffness of the seat and of the bolt heads when the '
+        'housing touches them', 1e6, 1e10, runtime=True)
+    looseness_contact_damping: float = spec(
+        0.2, '', 'damping ratio of the housing on a contact (c = 2 ratio '
+        'sqrt(k m)); 0.2 is a coefficient of restitution of 0.53', 0.0,
+        1.0, runtime=True)
+    looseness_onset: float = spec(0.0, 's', 'time from which the housing is'
+                                  ' loose', 0.0, 1e6, runtime=True)
+    looseness_growth_rate: float = spec(
+        0.0, 'm/s', 'growth of the clearance per second after the onset',
+        0.0, 1e-3, runtime=True)
 
 
 COMPONENTS: Dict[str, type] = {

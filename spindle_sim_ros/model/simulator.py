@@ -250,6 +250,19 @@ class SpindleModel:
                 f'resolved by the step: omega dt = {wdt:.3g} > '
                 f'{MAX_OMEGA_DT:g}; needs integrator.oversampling >= '
                 f'{need} (at most 64) or softer shafts, bearings or mesh')
+        f = c.fault
+        if f.looseness_location != 'none':
+            # the housing on its contact: the same resolution rule
+            w_c = float(np.sqrt(f.looseness_contact_stiffness /
+                                f.looseness_mass))
+            if w_c * c.dt > MAX_OMEGA_DT:
+                raise ParameterError(
+                    'fault.looseness_contact_stiffness',
+                    f.looseness_contact_stiffness, 'the loose housing on its '
+                    f'contact rings at {w_c / (2.0 * np.pi):.4g} Hz, not '
+                    f'resolved by the step: omega dt = {w_c * c.dt:.3g} > '
+                    f'{MAX_OMEGA_DT:g}; lower it or raise fault.looseness_mass'
+                    ' or integrator.oversampling')
         mp, ld = c.motor, c.load
         sync = synchronous_speed(mp.supply_frequency, mp.poles)
         s = np.linspace(-1.0, 1.0, 4001)
