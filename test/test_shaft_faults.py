@@ -251,15 +251,18 @@ LOOSE = {'fault.unbalance_motor': 3e-4, 'fault.looseness_location': 'rb1',
          'fault.looseness_preload': 3.0}
 
 
-def loose_lines(clearance):
-    """Return {order: |line| / |1x|} across the load, and the signals."""
-    model, sig = steady({**LOOSE, 'fault.looseness_clearance': clearance},
-                        duration=3.0)
+def loose_lines(clearance, oversampling=4):
+    """Return {order: |line| / |1x|} across the load, and the motion."""
+    model, sig = steady({**LOOSE, 'fault.looseness_clearance': clearance,
+                         'integrator.oversampling': oversampling},
+                        duration=4.0)
     tx, ty = model.faults.vector(1.0)[[kernel.F_LOOSE_TX,
                                        kernel.F_LOOSE_TY]]
-    d = tx * sig['rb1_x'] + ty * sig['rb1_y']
+    # the last 3 s: the housing's start-up transient has died out
+    keep = slice(int(model.rate), None)
+    d = (tx * sig['rb1_x'] + ty * sig['rb1_y'])[keep]
     # whole pairs of revolutions of the motor shaft: 0.5x falls on a bin
-    theta = 0.5 * sig['motor_angle']
+    theta = 0.5 * sig['motor_angle'][keep]
     amps = {k: abs(order_amplitude(d - d.mean(), theta, 2 * k))
             for k in (0.5, 1.0, 1.5, 2.0)}
     return {k: a / amps[1.0] for k, a in amps.items()}, d
@@ -271,11 +274,13 @@ def test_looseness_subharmonics_only_above_the_clearance_threshold():
     large, d_large = loose_lines(1e-3)
     # below the threshold (between 0.15 and 0.2 mm here, measured) the
     # housing rattles once per revolution: harmonics, and no 0.5x / 1.5x
-    # above the 1e-3 of numerical and start-up residue
+    # above the 1e-3 of numerical residue
     assert small[2.0] > 0.1
-    assert small[0.5] < 2e-3 and small[1.5] < 2e-3
-    # above it the housing lands every other revolution (period doubling):
-    # 0.34 and 0.10 of 1x measured
+    assert small[0.5] < 1e-3 and small[1.5] < 1e-3
+    # above it the housing flies over a revolution and lands every other
+    # one or so: the bouncing is period-doubled and partly chaotic (the
+    # 0.5x line of 1 s windows wanders between 0.17 and 0.40 of 1x), so
+    # the bounds are a third of the typical 0.3 and 0.1
     assert large[0.5] > 0.1 and large[1.5] > 0.03
     assert large[2.0] > 0.02
     # bounded: the shaft stays within the clearance and the contacts
@@ -288,21 +293,20 @@ def test_looseness_subharmonics_only_above_the_clearance_threshold():
 LOOSE_FIGURES = {}
 
 
-def test_loose_housing_step_is_implicit_and_converges():
-    """Halving the step changes the period-doubled lines by a few %."""
-    fine = {**LOOSE, 'fault.looseness_clearance': 1e-3,
-            'integrator.oversampling': 8}
-    model, sig = steady(fine, duration=3.0)
-    tx, ty = model.faults.vector(1.0)[[kernel.F_LOOSE_TX,
-                                       kernel.F_LOOSE_TY]]
-    d = tx * sig['rb1_x'] + ty * sig['rb1_y']
-    theta = 0.5 * sig['motor_angle']
-    half = abs(order_amplitude(d - d.mean(), theta, 1)) / abs(
-        order_amplitude(d - d.mean(), theta, 2))
-    coarse, _ = loose_lines(1e-3)
-    # an impact oscillator: the contact instants move with the step, so
-    # the lines converge to first order near the impacts (5 % measured)
-    assert half == pytest.approx(coarse[0.5], rel=0.1)
+def test_loose_housing_step_converges():
+    """Half the step: the same period-1 lines, and the same regime above."""
+    coarse, _ = loose_lines(1e-4)
+    fine, _ = loose_lines(1e-4, oversampling=8)
+    # period-1 rattling: the step's error moves the impact instants, the
+    # lines agree within 1 % (0.1 % measured)
+    assert fine[2.0] == pytest.approx(coarse[2.0], rel=0.01)
+    assert fine[0.5] < 1e-3
+    # above the threshold the motion is partly chaotic: no line-by-line
+    # convergence, but the same subharmonic regime at either step
+    fine, d = loose_lines(1e-3, oversampling=8)
+    assert fine[0.5] > 0.1 and fine[1.5] > 0.03
+    assert np.ptp(d) < 1e-3 + 1e-5
+    LOOSE_FIGURES.update({'1 mm, half step': fine})
 
 
 def test_report_looseness():

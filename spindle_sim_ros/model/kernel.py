@@ -553,11 +553,11 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
     ke = x[X_KE]
     gear_loss = x[X_GEAR_LOSS]
     spall = x[X_SPALL]
-    any_fault = fp[F_ANY] > 0.5
+    any_fault = WITH_FAULTS and fp[F_ANY] > 0.5
     gear_on = fp[F_GEAR_ON] > 0.5
     brg_on = fp[F_BRG_ON] > 0.5
     shaft_on = fp[F_UNB_ON] > 0.5 or fp[F_MIS_ON] > 0.5
-    loose_on = fp[F_LOOSE_ON] > 0.5
+    loose_on = any_fault and fp[F_LOOSE_ON] > 0.5
     dof = int(fp[F_BRG_DOF])
     ld = int(fp[F_LOOSE_DOF])
     tx = fp[F_LOOSE_TX]
@@ -700,12 +700,11 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
                 hs = hn
                 ha = han
                 fs = s_h * hn - s0
+                # u = u_lin + fs z, folded into xs
                 for i in range(8):
-                    zt[i] = fs * (zt[i] - cz * w[i])
+                    xs[i] += fs * (zt[i] - cz * w[i])
             for i in range(8):
                 un = xs[i] - corr * w[i]
-                if loose_on:
-                    un += zt[i]
                 an = a0 * (un - u[i]) - a2 * v[i] - acc[i]
                 v[i] += 0.5 * dt * (acc[i] + an)
                 u[i] = un
@@ -753,10 +752,11 @@ def _compile():
     """
     namespace = dict(globals())
 
-    def jit(fn):
-        clone = types.FunctionType(fn.__code__, namespace, fn.__name__,
+    def jit(fn, space=namespace, suffix=''):
+        clone = types.FunctionType(fn.__code__, space, fn.__name__,
                                    fn.__defaults__, fn.__closure__)
-        clone.__qualname__ = fn.__qualname__
+        # the qualified name keys numba's cache: one per variant
+        clone.__qualname__ = fn.__qualname__ + suffix
         clone.__module__ = fn.__module__
         return numba.njit(cache=True, nogil=True, fastmath=True)(clone)
 
@@ -777,11 +777,28 @@ def _compile():
                      ('contact_force', contact_force_py),
                      ('housing_solve', housing_solve_py)):
         namespace[name] = jit(fn)
-    return jit(advance_py), jit(consistent_state_py)
+    # numba freezes a global as a constant: with WITH_FAULTS False the
+    # fault branch is compiled out, so the healthy step costs what it did
+    # before any fault existed, whatever the faults add
+    healthy = dict(namespace, WITH_FAULTS=False)
+    return (jit(advance_py), jit(advance_py, healthy, '_healthy'),
+            jit(consistent_state_py))
 
+
+def advance_compiled(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w,
+                     gw, x, out, fp):
+    """Run the compiled ``advance_py``, without its fault branch if healthy."""
+    kern = _advance_faults if fp[F_ANY] > 0.5 else _advance_healthy
+    kern(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw, x, out,
+         fp)
+
+
+#: False compiles the fault branch of ``advance_py`` out (see _compile)
+WITH_FAULTS = True
 
 if numba is not None:
-    advance, consistent_state = _compile()
+    _advance_faults, _advance_healthy, consistent_state = _compile()
+    advance = advance_compiled
     COMPILED = True
 else:  # pragma: no cover - numba is a declared dependency
     advance, consistent_state = advance_py, consistent_state_py
