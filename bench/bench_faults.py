@@ -46,6 +46,8 @@ CASES = {
     'looseness (rb1, with unbalance)': {
         'fault.looseness_location': 'rb1', 'fault.looseness_clearance': 1e-3,
         'fault.looseness_preload': 3.0, 'fault.unbalance_motor': 3e-4},
+    'gear eccentricity + wear': {'fault.eccentricity_wheel': 2e-5,
+                                 'fault.wear_depth': 1e-6},
 }
 
 

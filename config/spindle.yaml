@@ -108,6 +108,15 @@
       looseness_contact_damping: 0.2  # [0, 1]
       looseness_onset: 0.0  # [s] [0, 1e+06] s
       looseness_growth_rate: 0.0  # [m/s] [0, 0.001] m/s
+      eccentricity_pinion: 0.0  # [m] [0, 0.001] m
+      eccentricity_pinion_phase: 0.0  # [deg] [-180, 180] deg
+      eccentricity_wheel: 0.0  # [m] [0, 0.001] m
+      eccentricity_wheel_phase: 0.0  # [deg] [-180, 180] deg
+      eccentricity_onset: 0.0  # [s] [0, 1e+06] s
+      eccentricity_growth_rate: 0.0  # [1/s] [0, 10] 1/s
+      wear_depth: 0.0  # [m] [0, 0.001] m
+      wear_onset: 0.0  # [s] [0, 1e+06] s
+      wear_growth_rate: 0.0  # [m/s] [0, 0.001] m/s
     accel:
       seed: 0  # [0, 2.14748e+09]
       rb1_location: 'rb1'  # one of 'rb1', 'rb2'

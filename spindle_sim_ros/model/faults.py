@@ -153,6 +153,21 @@ def misalignment(config: SpindleConfig, t: float) -> Dict[str, float]:
             'angle': min(k * f.misalignment_angle, 89.0)}
 
 
+def gear_errors(config: SpindleConfig, t: float) -> Dict[str, float]:
+    """
+    Return the eccentricities and the wear depth at time t, m.
+
+    Keys ``pinion``, ``wheel`` (eccentricity) and ``wear``.
+    """
+    f = config.fault
+    k = growth_factor(f.eccentricity_onset, f.eccentricity_growth_rate, t)
+    wear = 0.0
+    if f.wear_depth > 0.0 and t >= f.wear_onset:
+        wear = f.wear_depth + f.wear_growth_rate * (t - f.wear_onset)
+    return {'pinion': k * f.eccentricity_pinion,
+            'wheel': k * f.eccentricity_wheel, 'wear': wear}
+
+
 def looseness_clearance(config: SpindleConfig, t: float) -> float:
     """Return the loose housing's clearance at time t, m (0: not loose)."""
     f = config.fault
@@ -242,9 +257,13 @@ class FaultSchedule:
         self.misalignment_active = f.misalignment_stiffness > 0.0 and (
             f.misalignment_offset > 0.0 or f.misalignment_angle > 0.0)
         self.looseness_active = f.looseness_location != 'none'
+        self.eccentricity_active = f.eccentricity_pinion > 0.0 or \
+            f.eccentricity_wheel > 0.0
+        self.wear_active = f.wear_depth > 0.0
         self.any = self.gear_active or self.bearing_active or \
             self.unbalance_active or self.misalignment_active or \
-            self.looseness_active
+            self.looseness_active or self.eccentricity_active or \
+            self.wear_active
         self._base = np.zeros(kernel.N_FAULT)
         self._base[kernel.F_BRG_DOF] = 1.0
         if self.bearing_active:
@@ -333,9 +352,20 @@ class FaultSchedule:
                 fp[kernel.F_MIS_COSG] = math.cos(math.radians(mis['angle']))
         if self.looseness_active and t >= f.looseness_onset:
             self._looseness(fp, t)
+        if self.eccentricity_active or self.wear_active:
+            err = gear_errors(self.config, t)
+            if max(err.values()) > 0.0:
+                fp[kernel.F_TE_ON] = 1.0
+                fp[kernel.F_ECC1] = err['pinion']
+                fp[kernel.F_ECC1_PH] = math.radians(
+                    f.eccentricity_pinion_phase)
+                fp[kernel.F_ECC2] = err['wheel']
+                fp[kernel.F_ECC2_PH] = math.radians(
+                    f.eccentricity_wheel_phase)
+                fp[kernel.F_WEAR] = err['wear']
         fp[kernel.F_ANY] = max(fp[kernel.F_GEAR_ON], fp[kernel.F_BRG_ON],
                                fp[kernel.F_UNB_ON], fp[kernel.F_MIS_ON],
-                               fp[kernel.F_LOOSE_ON])
+                               fp[kernel.F_LOOSE_ON], fp[kernel.F_TE_ON])
         return fp
 
     def _looseness(self, fp: np.ndarray, t: float) -> None:
@@ -377,7 +407,10 @@ class FaultSchedule:
                 (self.misalignment_active, f.misalignment_onset,
                  f.misalignment_growth_rate),
                 (self.looseness_active, f.looseness_onset,
-                 f.looseness_growth_rate)):
+                 f.looseness_growth_rate),
+                (self.eccentricity_active, f.eccentricity_onset,
+                 f.eccentricity_growth_rate),
+                (self.wear_active, f.wear_onset, f.wear_growth_rate)):
             if not active:
                 continue
             first = int(math.ceil(onset * rate - 1e-9))
@@ -467,7 +500,11 @@ def shaft_fault_labels(config: SpindleConfig, t: float,
     parallel offset in m (``details`` ``angle_deg``), characteristic frequency 2x of the motor
     shaft, with 1x and 4x. Looseness (``looseness``): severity the
     clearance in m, characteristic frequency 0.5x of that bearing's shaft
-    (where the subharmonics start), with 1x, 1.5x and 2x.
+    (where the subharmonics start), with 1x, 1.5x and 2x. Gear
+    eccentricity (``eccentricity_pinion``, ``eccentricity_wheel``):
+    severity in m, characteristic frequency that gear's shaft rate (the
+    sideband spacing), with the mesh and mesh -/+ shaft. Wear (``wear``):
+    depth in m, characteristic frequency the mesh, with its harmonics.
     """
     f = config.fault
     out = []
@@ -508,4 +545,25 @@ def shaft_fault_labels(config: SpindleConfig, t: float,
             'frequencies_hz': {'shaft': fs, 'half_shaft': 0.5 * fs,
                                'one_and_half_shaft': 1.5 * fs,
                                'twice_shaft': 2.0 * fs}})
+    err = gear_errors(config, t)
+    mesh = config.gear.z1 * abs(motor_speed) / (2.0 * math.pi)
+    for gear in ('pinion', 'wheel'):
+        if err[gear] <= 0.0:
+            continue
+        fs = shaft_frequency(config, gear, motor_speed)
+        out.append({
+            'name': f'eccentricity_{gear}', 'kind': 'eccentricity',
+            'location': gear, 'severity': err[gear],
+            'severity_units': 'm', 'onset': f.eccentricity_onset,
+            'characteristic_frequency_hz': fs,
+            'frequencies_hz': {'shaft': fs, 'mesh': mesh,
+                               'mesh_minus_shaft': mesh - fs,
+                               'mesh_plus_shaft': mesh + fs}})
+    if err['wear'] > 0.0:
+        out.append({
+            'name': 'wear', 'kind': 'wear', 'location': 'pinion-wheel mesh',
+            'severity': err['wear'], 'severity_units': 'm',
+            'onset': f.wear_onset, 'characteristic_frequency_hz': mesh,
+            'frequencies_hz': {'mesh': mesh, 'twice_mesh': 2.0 * mesh,
+                               'three_times_mesh': 3.0 * mesh}})
     return out

@@ -114,7 +114,10 @@ CHANNEL_UNITS = {
 # the preload pressing it onto its seat (N), the contact damping (N s/m)
 (F_LOOSE_ON, F_LOOSE_DOF, F_LOOSE_TX, F_LOOSE_TY, F_LOOSE_KT, F_LOOSE_KF,
  F_LOOSE_CLR, F_LOOSE_M, F_LOOSE_P, F_LOOSE_CF) = range(34, 44)
-N_FAULT = 44
+# transmission error of the mesh: pinion and wheel eccentricity (m) and
+# phase (rad), distributed wear depth (m)
+(F_TE_ON, F_ECC1, F_ECC1_PH, F_ECC2, F_ECC2_PH, F_WEAR) = range(44, 50)
+N_FAULT = 50
 # bearing spall kinds (F_BRG_KIND)
 SPALL_OUTER, SPALL_INNER, SPALL_BALL = 1, 2, 3
 
@@ -360,6 +363,28 @@ def shaft_fault_force_py(phi, omega, alpha, p, fp, f):
     return torque
 
 
+def transmission_error_py(phi, p, fp):
+    """
+    Return the transmission error of eccentric or worn gears, m.
+
+    Along the line of action, added to the mesh deflection of eq. 1 as a
+    displacement excitation (the mesh force becomes ``k_e (lambda - e)``):
+    ``e1 sin(phi + phase1)`` of the pinion, ``e2 sin(-rho phi + phase2)``
+    of the wheel (the DOF convention of ``structure``), and the wear
+    profile ``w (2 x - 1)^2``, x the phase within the mesh period. k_e(t)
+    e(t) then holds the shaft line of the eccentric gear and sidebands at
+    that shaft's rate around every mesh harmonic; wear raises the mesh
+    harmonics themselves.
+    """
+    e = fp[F_ECC1] * math.sin(phi + fp[F_ECC1_PH]) + \
+        fp[F_ECC2] * math.sin(-p[P_RHO] * phi + fp[F_ECC2_PH])
+    if fp[F_WEAR] > 0.0:
+        m = p[P_Z1] * phi / (2.0 * math.pi)
+        x = 2.0 * (m - math.floor(m)) - 1.0
+        e += fp[F_WEAR] * x * x
+    return e
+
+
 def contact_force_py(h, hv, kf, cf, clr):
     """
     Return the force of the seat and bolt heads on a loose housing, N.
@@ -476,6 +501,10 @@ def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x, fp):
         f[dof + 1] += fb[1]
     if fp[F_UNB_ON] > 0.5 or fp[F_MIS_ON] > 0.5:
         shaft_fault_force(x[X_PHI], omega, x[X_ALPHA], p, fp, f)
+    if fp[F_TE_ON] > 0.5:
+        e = ke * transmission_error(x[X_PHI], p, fp)
+        for i in range(8):
+            f[i] += e * g[i]
     beta = p[P_BETA]
     if fp[F_LOOSE_ON] > 0.5:
         # the bearing spring along the loose direction ends on the housing
@@ -558,6 +587,7 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
     brg_on = fp[F_BRG_ON] > 0.5
     shaft_on = fp[F_UNB_ON] > 0.5 or fp[F_MIS_ON] > 0.5
     loose_on = any_fault and fp[F_LOOSE_ON] > 0.5
+    te_on = fp[F_TE_ON] > 0.5
     dof = int(fp[F_BRG_DOF])
     ld = int(fp[F_LOOSE_DOF])
     tx = fp[F_LOOSE_TX]
@@ -649,6 +679,12 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
                         (al_new - al0) * tau * tau / (2.0 * h)
                     al_t = al0 + theta * (al_new - al0)
                     shaft_fault_force(phi, om_t, al_t, p, fp, f)
+                if te_on:
+                    # k_e (lambda - e): the excitation's share of the mesh
+                    # force (g . r = 0: no rigid share)
+                    te = ke * transmission_error(phi, p, fp)
+                    for i in range(8):
+                        f[i] += te * g[i]
             # right-hand side of Newmark (gamma = 1/2, beta_N = 1/4) with
             # C = beta K(t): f + M (a0 u + a2 v + a) + beta K (a1 u + v)
             gy = 0.0
@@ -740,6 +776,7 @@ wrap_angle = wrap_angle_py
 shaft_fault_force = shaft_fault_force_py
 contact_force = contact_force_py
 housing_solve = housing_solve_py
+transmission_error = transmission_error_py
 
 
 def _compile():
@@ -775,7 +812,8 @@ def _compile():
                      ('wrap_angle', wrap_angle_py),
                      ('shaft_fault_force', shaft_fault_force_py),
                      ('contact_force', contact_force_py),
-                     ('housing_solve', housing_solve_py)):
+                     ('housing_solve', housing_solve_py),
+                     ('transmission_error', transmission_error_py)):
         namespace[name] = jit(fn)
     # numba freezes a global as a constant: with WITH_FAULTS False the
     # fault branch is compiled out, so the healthy step costs what it did

@@ -459,6 +459,35 @@ class FaultParams:
     looseness_growth_rate: float = spec(
         0.0, 'm/s', 'growth of the clearance per second after the onset',
         0.0, 1e-3, runtime=True)
+    eccentricity_pinion: float = spec(
+        0.0, 'm', 'eccentricity (runout) of the pinion: a transmission '
+        'error e sin(theta + phase) along the line of action, once per '
+        'pinion revolution; 0: none', 0.0, 1e-3, runtime=True)
+    eccentricity_pinion_phase: float = spec(
+        0.0, 'deg', 'phase of the pinion eccentricity', -180.0, 180.0,
+        runtime=True)
+    eccentricity_wheel: float = spec(
+        0.0, 'm', 'eccentricity (runout) of the wheel, once per wheel '
+        'revolution; 0: none', 0.0, 1e-3, runtime=True)
+    eccentricity_wheel_phase: float = spec(
+        0.0, 'deg', 'phase of the wheel eccentricity', -180.0, 180.0,
+        runtime=True)
+    eccentricity_onset: float = spec(0.0, 's', 'time from which the '
+                                     'eccentricities are present', 0.0, 1e6,
+                                     runtime=True)
+    eccentricity_growth_rate: float = spec(
+        0.0, '1/s', 'relative growth of both eccentricities per second '
+        'after the onset', 0.0, 10.0, runtime=True)
+    wear_depth: float = spec(
+        0.0, 'm', 'distributed wear of every tooth: material lost away from '
+        'the pitch line, a transmission error w (2 x - 1)^2 over each mesh '
+        'period (x its phase, 0 at the pitch point 1/2): every mesh '
+        'harmonic grows with w; 0: none', 0.0, 1e-3, runtime=True)
+    wear_onset: float = spec(0.0, 's', 'time from which the wear is '
+                             'present', 0.0, 1e6, runtime=True)
+    wear_growth_rate: float = spec(
+        0.0, 'm/s', 'growth of the wear depth per second after the onset',
+        0.0, 1e-3, runtime=True)
 
 
 COMPONENTS: Dict[str, type] = {
