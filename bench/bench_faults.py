@@ -48,6 +48,7 @@ CASES = {
         'fault.looseness_preload': 3.0, 'fault.unbalance_motor': 3e-4},
     'gear eccentricity + wear': {'fault.eccentricity_wheel': 2e-5,
                                  'fault.wear_depth': 1e-6},
+    'broken rotor bar': {'fault.rotor_bar_pulsation': 0.05},
 }
 
 

@@ -117,6 +117,9 @@
       wear_depth: 0.0  # [m] [0, 0.001] m
       wear_onset: 0.0  # [s] [0, 1e+06] s
       wear_growth_rate: 0.0  # [m/s] [0, 0.001] m/s
+      rotor_bar_pulsation: 0.0  # [0, 0.5]
+      rotor_bar_onset: 0.0  # [s] [0, 1e+06] s
+      rotor_bar_growth_rate: 0.0  # [1/s] [0, 1] 1/s
     accel:
       seed: 0  # [0, 2.14748e+09]
       rb1_location: 'rb1'  # one of 'rb1', 'rb2'

@@ -323,7 +323,8 @@ def test_compiled_fault_kernel_matches_python_twin():
         'fault.misalignment_offset': 5e-4, 'fault.misalignment_angle': 3.0,
         'fault.looseness_location': 'rb1', 'fault.looseness_preload': 1.0,
         'fault.looseness_clearance': 1e-7, 'fault.eccentricity_pinion': 1e-5,
-        'fault.eccentricity_wheel': 2e-5, 'fault.wear_depth': 1e-6}))
+        'fault.eccentricity_wheel': 2e-5, 'fault.wear_depth': 1e-6,
+        'fault.rotor_bar_pulsation': 0.05}))
     state = model.initial_state()
     model.run(0.2, state=state)
     st = model.structure

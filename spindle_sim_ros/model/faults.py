@@ -168,6 +168,15 @@ def gear_errors(config: SpindleConfig, t: float) -> Dict[str, float]:
             'wheel': k * f.eccentricity_wheel, 'wear': wear}
 
 
+def rotor_bar_pulsation(config: SpindleConfig, t: float) -> float:
+    """Return the broken rotor bar's torque pulsation A at time t."""
+    f = config.fault
+    if f.rotor_bar_pulsation <= 0.0 or t < f.rotor_bar_onset:
+        return 0.0
+    return min(0.5, f.rotor_bar_pulsation + f.rotor_bar_growth_rate * (
+        t - f.rotor_bar_onset))
+
+
 def looseness_clearance(config: SpindleConfig, t: float) -> float:
     """Return the loose housing's clearance at time t, m (0: not loose)."""
     f = config.fault
@@ -260,10 +269,11 @@ class FaultSchedule:
         self.eccentricity_active = f.eccentricity_pinion > 0.0 or \
             f.eccentricity_wheel > 0.0
         self.wear_active = f.wear_depth > 0.0
+        self.rotor_bar_active = f.rotor_bar_pulsation > 0.0
         self.any = self.gear_active or self.bearing_active or \
             self.unbalance_active or self.misalignment_active or \
             self.looseness_active or self.eccentricity_active or \
-            self.wear_active
+            self.wear_active or self.rotor_bar_active
         self._base = np.zeros(kernel.N_FAULT)
         self._base[kernel.F_BRG_DOF] = 1.0
         if self.bearing_active:
@@ -363,9 +373,15 @@ class FaultSchedule:
                 fp[kernel.F_ECC2_PH] = math.radians(
                     f.eccentricity_wheel_phase)
                 fp[kernel.F_WEAR] = err['wear']
+        amp = rotor_bar_pulsation(self.config, t)
+        if amp > 0.0:
+            fp[kernel.F_BRB_ON] = 1.0
+            fp[kernel.F_BRB_AMP] = amp
+            fp[kernel.F_BRB_PP] = 0.5 * self.config.motor.poles
         fp[kernel.F_ANY] = max(fp[kernel.F_GEAR_ON], fp[kernel.F_BRG_ON],
                                fp[kernel.F_UNB_ON], fp[kernel.F_MIS_ON],
-                               fp[kernel.F_LOOSE_ON], fp[kernel.F_TE_ON])
+                               fp[kernel.F_LOOSE_ON], fp[kernel.F_TE_ON],
+                               fp[kernel.F_BRB_ON])
         return fp
 
     def _looseness(self, fp: np.ndarray, t: float) -> None:
@@ -410,7 +426,9 @@ class FaultSchedule:
                  f.looseness_growth_rate),
                 (self.eccentricity_active, f.eccentricity_onset,
                  f.eccentricity_growth_rate),
-                (self.wear_active, f.wear_onset, f.wear_growth_rate)):
+                (self.wear_active, f.wear_onset, f.wear_growth_rate),
+                (self.rotor_bar_active, f.rotor_bar_onset,
+                 f.rotor_bar_growth_rate)):
             if not active:
                 continue
             first = int(math.ceil(onset * rate - 1e-9))
@@ -566,4 +584,37 @@ def shaft_fault_labels(config: SpindleConfig, t: float,
             'onset': f.wear_onset, 'characteristic_frequency_hz': mesh,
             'frequencies_hz': {'mesh': mesh, 'twice_mesh': 2.0 * mesh,
                                'three_times_mesh': 3.0 * mesh}})
+    amp = rotor_bar_pulsation(config, t)
+    if amp > 0.0:
+        out.append(rotor_bar_label(config, amp, motor_speed))
     return out
+
+
+def rotor_bar_label(config: SpindleConfig, amp: float, motor_speed: float,
+                    supply_hz: Optional[float] = None) -> Dict[str, object]:
+    """
+    Return the label of a broken rotor bar of pulsation ``amp``.
+
+    The slip s = 1 - Omega / w_sync follows the speed; the characteristic
+    frequency is 2 s f (torque and speed), with the shaft's 1x -/+ 2 s f
+    sidebands and, for reference, the stator current sidebands (1 -/+ 2 s)
+    f that the eq. 19 law cannot produce (no currents). ``supply_hz``
+    defaults to ``motor.supply_frequency``.
+    """
+    mp, f = config.motor, config.fault
+    supply = mp.supply_frequency if supply_hz is None else supply_hz
+    sync = 2.0 * math.pi * supply / (0.5 * mp.poles)
+    slip = 1.0 - abs(motor_speed) / sync
+    twice = 2.0 * abs(slip) * supply
+    fs = shaft_frequency(config, 'motor', motor_speed)
+    return {
+        'name': 'broken_rotor_bar', 'kind': 'broken_rotor_bar',
+        'location': 'motor rotor', 'severity': amp,
+        'severity_units': '', 'onset': f.rotor_bar_onset,
+        'characteristic_frequency_hz': twice,
+        'frequencies_hz': {'twice_slip': twice, 'shaft': fs,
+                           'shaft_minus_twice_slip': fs - twice,
+                           'shaft_plus_twice_slip': fs + twice,
+                           'supply_lower': supply - twice,
+                           'supply_upper': supply + twice},
+        'details': {'slip': slip}}

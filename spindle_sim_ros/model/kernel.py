@@ -75,7 +75,9 @@ X_GEAR_LOSS, X_SPALL = 30, 31
 # the loose housing (faults: looseness): displacement along its loose
 # direction (positive into its seat), velocity, acceleration
 X_HS, X_HV, X_HA = 32, 33, 34
-N_STATE = 35
+# the angle of the stator field (faults: broken rotor bar), rad
+X_FIELD = 35
+N_STATE = 36
 
 # K0 couples only these pairs of DOFs (shaft torsion, bearing x-y), so K0
 # and the Newmark matrix a0 M + s K0 are block diagonal in 2x2 blocks
@@ -117,7 +119,9 @@ CHANNEL_UNITS = {
 # transmission error of the mesh: pinion and wheel eccentricity (m) and
 # phase (rad), distributed wear depth (m)
 (F_TE_ON, F_ECC1, F_ECC1_PH, F_ECC2, F_ECC2_PH, F_WEAR) = range(44, 50)
-N_FAULT = 50
+# broken rotor bar: relative torque pulsation, pole pairs
+(F_BRB_ON, F_BRB_AMP, F_BRB_PP) = range(50, 53)
+N_FAULT = 53
 # bearing spall kinds (F_BRG_KIND)
 SPALL_OUTER, SPALL_INNER, SPALL_BALL = 1, 2, 3
 
@@ -385,6 +389,20 @@ def transmission_error_py(phi, p, fp):
     return e
 
 
+def rotor_bar_factor_py(field, phi, fp):
+    """
+    Return the factor a broken rotor bar puts on the eq. 19 motor torque.
+
+    The broken bar makes the rotor asymmetric: seen from the stator field
+    (angle ``field``) it passes twice per pole pair per slip revolution,
+    so the torque pulsates as ``1 + A cos(2 p (field - phi))``, at ``2 p
+    (w_sync - w) / 2 pi = 2 s f`` (p pole pairs, s the slip, f the
+    supply frequency), whatever the speed does.
+    """
+    return 1.0 + fp[F_BRB_AMP] * math.cos(2.0 * fp[F_BRB_PP] *
+                                          (field - phi))
+
+
 def contact_force_py(h, hv, kf, cf, clr):
     """
     Return the force of the seat and bolt heads on a loose housing, N.
@@ -479,6 +497,8 @@ def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x, fp):
     """
     omega = x[X_OMEGA]
     cm, tl = drive_torques(omega, p, cmd)
+    if fp[F_BRB_ON] > 0.5:
+        cm *= rotor_bar_factor(x[X_FIELD], x[X_PHI], fp)
     x[X_CM] = cm
     x[X_TL] = tl
     x[X_ALPHA] = (cm - p[P_RHO] * tl) / p[P_JEQ]
@@ -588,6 +608,8 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
     shaft_on = fp[F_UNB_ON] > 0.5 or fp[F_MIS_ON] > 0.5
     loose_on = any_fault and fp[F_LOOSE_ON] > 0.5
     te_on = fp[F_TE_ON] > 0.5
+    brb_on = any_fault and fp[F_BRB_ON] > 0.5
+    field = x[X_FIELD]
     dof = int(fp[F_BRG_DOF])
     ld = int(fp[F_LOOSE_DOF])
     tx = fp[F_LOOSE_TX]
@@ -642,7 +664,15 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
         for _it in range(n_iter):
             cm_new, tl_new = drive_torques(om + 0.5 * h * (al + al_new), p,
                                            cmd)
+            if brb_on:
+                # at the sample's end: the field turns at w_sync, the rotor
+                # as the cubic below
+                cm_new *= rotor_bar_factor(
+                    field + cmd[C_OMEGA_SYNC] * h,
+                    phi + om * h + h * h * (al / 3.0 + al_new / 6.0), fp)
             al_new = (cm_new - rho * tl_new) / jeq
+        if brb_on:
+            field += cmd[C_OMEGA_SYNC] * h
         phi0 = phi
         om0 = om
         al0 = al
@@ -758,6 +788,7 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
     x[X_HS] = hs
     x[X_HV] = hv
     x[X_HA] = ha
+    x[X_FIELD] = field
     for i in range(8):
         x[X_U + i] = u[i]
         x[X_V + i] = v[i]
@@ -777,6 +808,7 @@ shaft_fault_force = shaft_fault_force_py
 contact_force = contact_force_py
 housing_solve = housing_solve_py
 transmission_error = transmission_error_py
+rotor_bar_factor = rotor_bar_factor_py
 
 
 def _compile():
@@ -813,7 +845,8 @@ def _compile():
                      ('shaft_fault_force', shaft_fault_force_py),
                      ('contact_force', contact_force_py),
                      ('housing_solve', housing_solve_py),
-                     ('transmission_error', transmission_error_py)):
+                     ('transmission_error', transmission_error_py),
+                     ('rotor_bar_factor', rotor_bar_factor_py)):
         namespace[name] = jit(fn)
     # numba freezes a global as a constant: with WITH_FAULTS False the
     # fault branch is compiled out, so the healthy step costs what it did

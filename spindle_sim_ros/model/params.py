@@ -488,6 +488,17 @@ class FaultParams:
     wear_growth_rate: float = spec(
         0.0, 'm/s', 'growth of the wear depth per second after the onset',
         0.0, 1e-3, runtime=True)
+    rotor_bar_pulsation: float = spec(
+        0.0, '', 'broken rotor bar(s): relative pulsation A of the eq. 19 '
+        'motor torque, T (1 + A cos(2 p (field angle - rotor angle))), at '
+        'twice the slip frequency 2 s f; the eq. 19 law has no currents, '
+        'so A is given, not derived from the number of broken bars; 0: '
+        'none', 0.0, 0.5, runtime=True)
+    rotor_bar_onset: float = spec(0.0, 's', 'time from which the rotor bar '
+                                  'is broken', 0.0, 1e6, runtime=True)
+    rotor_bar_growth_rate: float = spec(
+        0.0, '1/s', 'growth of the pulsation A per second after the onset '
+        '(capped at 0.5)', 0.0, 1.0, runtime=True)
 
 
 COMPONENTS: Dict[str, type] = {
