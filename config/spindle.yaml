@@ -80,6 +80,8 @@
       gear_severity: 0.3  # [0, 1]
       gear_onset: 0.0  # [s] [0, 1e+06] s
       gear_growth_rate: 0.0  # [1/s] [0, 10] 1/s
+      gear_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
+      gear_failure_threshold: 1.0  # [1e-06, 1]
       bearing_kind: 'none'  # one of 'none', 'outer', 'inner', 'ball'
       bearing_location: 'rb1'  # one of 'rb1', 'rb2'
       bearing_depth: 5.0e-06  # [m] [0, 0.001] m
@@ -87,12 +89,16 @@
       bearing_angle: 0.0  # [deg] [-180, 180] deg
       bearing_onset: 0.0  # [s] [0, 1e+06] s
       bearing_growth_rate: 0.0  # [m/s] [0, 0.001] m/s
+      bearing_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
+      bearing_failure_threshold: 0.001  # [m] [1e-09, 0.01] m
       unbalance_motor: 0.0  # [kg m] [0, 0.1] kg m
       unbalance_motor_phase: 0.0  # [deg] [-180, 180] deg
       unbalance_spindle: 0.0  # [kg m] [0, 0.1] kg m
       unbalance_spindle_phase: 0.0  # [deg] [-180, 180] deg
       unbalance_onset: 0.0  # [s] [0, 1e+06] s
       unbalance_growth_rate: 0.0  # [1/s] [0, 10] 1/s
+      unbalance_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
+      unbalance_failure_factor: 10.0  # [1, 1000]
       misalignment_offset: 0.0  # [m] [0, 0.005] m
       misalignment_offset_angle: 0.0  # [deg] [-180, 180] deg
       misalignment_angle: 0.0  # [deg] [0, 15] deg
@@ -100,6 +106,8 @@
       misalignment_stiffness: 200.0  # [N m/rad] [0, 1e+06] N m/rad
       misalignment_onset: 0.0  # [s] [0, 1e+06] s
       misalignment_growth_rate: 0.0  # [1/s] [0, 10] 1/s
+      misalignment_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
+      misalignment_failure_factor: 10.0  # [1, 1000]
       looseness_location: 'none'  # one of 'none', 'rb1', 'rb2'
       looseness_clearance: 5.0e-05  # [m] [0, 0.002] m
       looseness_mass: 2.0  # [kg] [0.05, 100] kg
@@ -108,18 +116,27 @@
       looseness_contact_damping: 0.2  # [0, 1]
       looseness_onset: 0.0  # [s] [0, 1e+06] s
       looseness_growth_rate: 0.0  # [m/s] [0, 0.001] m/s
+      looseness_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
+      looseness_failure_threshold: 0.002  # [m] [1e-09, 0.01] m
       eccentricity_pinion: 0.0  # [m] [0, 0.001] m
       eccentricity_pinion_phase: 0.0  # [deg] [-180, 180] deg
       eccentricity_wheel: 0.0  # [m] [0, 0.001] m
       eccentricity_wheel_phase: 0.0  # [deg] [-180, 180] deg
       eccentricity_onset: 0.0  # [s] [0, 1e+06] s
       eccentricity_growth_rate: 0.0  # [1/s] [0, 10] 1/s
+      eccentricity_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
+      eccentricity_failure_factor: 10.0  # [1, 1000]
       wear_depth: 0.0  # [m] [0, 0.001] m
       wear_onset: 0.0  # [s] [0, 1e+06] s
       wear_growth_rate: 0.0  # [m/s] [0, 0.001] m/s
+      wear_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
+      wear_failure_threshold: 0.001  # [m] [1e-09, 0.01] m
       rotor_bar_pulsation: 0.0  # [0, 0.5]
+      growth_exponent: 2.0  # (1, 10]
       rotor_bar_onset: 0.0  # [s] [0, 1e+06] s
       rotor_bar_growth_rate: 0.0  # [1/s] [0, 1] 1/s
+      rotor_bar_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
+      rotor_bar_failure_threshold: 0.5  # [0.0001, 0.5]
     accel:
       seed: 0  # [0, 2.14748e+09]
       rb1_location: 'rb1'  # one of 'rb1', 'rb2'

@@ -49,7 +49,7 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from . import kernel
+from . import growth, kernel
 from .bearing import ball_angles, linearised_stiffness, static_deflection
 from .params import SpindleConfig
 
@@ -114,33 +114,78 @@ def shaft_frequency(config: SpindleConfig, location: str,
     return f
 
 
+#: every fault's growth: ``fault.<prefix>_*`` parameters, the field of
+#: its size at the onset (None: the size is a factor on several sizes,
+#: starting at 1) and that of its failure threshold (or factor)
+GROWTH = {
+    'gear': ('gear_severity', 'gear_failure_threshold'),
+    'bearing': ('bearing_depth', 'bearing_failure_threshold'),
+    'unbalance': (None, 'unbalance_failure_factor'),
+    'misalignment': (None, 'misalignment_failure_factor'),
+    'looseness': ('looseness_clearance', 'looseness_failure_threshold'),
+    'eccentricity': (None, 'eccentricity_failure_factor'),
+    'wear': ('wear_depth', 'wear_failure_threshold'),
+    'rotor_bar': ('rotor_bar_pulsation', 'rotor_bar_failure_threshold'),
+}
+
+
+def _growth_args(config: SpindleConfig, prefix: str):
+    f = config.fault
+    initial, threshold = GROWTH[prefix]
+    a0 = 1.0 if initial is None else getattr(f, initial)
+    return (a0, getattr(f, f'{prefix}_growth_rate'),
+            getattr(f, f'{prefix}_growth_law'), f.growth_exponent,
+            getattr(f, threshold))
+
+
+def fault_size(config: SpindleConfig, prefix: str, t: float) -> float:
+    """
+    Return the size of fault ``prefix`` at time t (0 before its onset).
+
+    Its severity units, or the growth factor of the faults whose size is
+    a factor (unbalance, misalignment, eccentricity), following
+    ``fault.<prefix>_growth_law`` (:mod:`.growth`).
+    """
+    onset = getattr(config.fault, f'{prefix}_onset')
+    if t < onset:
+        return 0.0
+    a0, rate, law, n, threshold = _growth_args(config, prefix)
+    return growth.grown(a0, rate, t - onset, law, n, threshold)
+
+
+def life(config: SpindleConfig, prefix: str, t: float,
+         scale: float = 1.0) -> Dict[str, float]:
+    """
+    Return ``time_to_failure`` (s, -1: never) and ``failure_threshold``.
+
+    The threshold in the severity units (times ``scale``, the size at the
+    onset, for a fault whose size is a factor).
+    """
+    onset = getattr(config.fault, f'{prefix}_onset')
+    a0, rate, law, n, threshold = _growth_args(config, prefix)
+    return {'time_to_failure': growth.time_to_failure(
+                a0, rate, max(0.0, t - onset), law, n, threshold),
+            'failure_threshold': threshold * scale}
+
+
 def gear_severity(config: SpindleConfig, t: float) -> float:
     """Return the gear fault's severity at time t (0 when not active)."""
-    f = config.fault
-    if f.gear_kind == 'none' or t < f.gear_onset:
+    if config.fault.gear_kind == 'none':
         return 0.0
-    return min(1.0, f.gear_severity + f.gear_growth_rate * (t - f.gear_onset))
+    return fault_size(config, 'gear', t)
 
 
 def bearing_depth(config: SpindleConfig, t: float) -> float:
     """Return the spall depth at time t, m (0 when not active)."""
-    f = config.fault
-    if f.bearing_kind == 'none' or t < f.bearing_onset:
+    if config.fault.bearing_kind == 'none':
         return 0.0
-    return f.bearing_depth + f.bearing_growth_rate * (t - f.bearing_onset)
-
-
-def growth_factor(onset: float, rate: float, t: float) -> float:
-    """Return ``1 + rate (t - onset)``, or 0 before the onset."""
-    if t < onset:
-        return 0.0
-    return 1.0 + rate * (t - onset)
+    return fault_size(config, 'bearing', t)
 
 
 def unbalance(config: SpindleConfig, t: float) -> Dict[str, float]:
     """Return ``{'motor': m e, 'spindle': m e}`` at time t, kg m."""
     f = config.fault
-    k = growth_factor(f.unbalance_onset, f.unbalance_growth_rate, t)
+    k = fault_size(config, 'unbalance', t)
     return {'motor': k * f.unbalance_motor,
             'spindle': k * f.unbalance_spindle}
 
@@ -148,7 +193,7 @@ def unbalance(config: SpindleConfig, t: float) -> Dict[str, float]:
 def misalignment(config: SpindleConfig, t: float) -> Dict[str, float]:
     """Return the coupling's ``offset`` (m) and ``angle`` (deg) at time t."""
     f = config.fault
-    k = growth_factor(f.misalignment_onset, f.misalignment_growth_rate, t)
+    k = fault_size(config, 'misalignment', t)
     return {'offset': k * f.misalignment_offset,
             'angle': min(k * f.misalignment_angle, 89.0)}
 
@@ -160,30 +205,24 @@ def gear_errors(config: SpindleConfig, t: float) -> Dict[str, float]:
     Keys ``pinion``, ``wheel`` (eccentricity) and ``wear``.
     """
     f = config.fault
-    k = growth_factor(f.eccentricity_onset, f.eccentricity_growth_rate, t)
-    wear = 0.0
-    if f.wear_depth > 0.0 and t >= f.wear_onset:
-        wear = f.wear_depth + f.wear_growth_rate * (t - f.wear_onset)
+    k = fault_size(config, 'eccentricity', t)
+    wear = fault_size(config, 'wear', t) if f.wear_depth > 0.0 else 0.0
     return {'pinion': k * f.eccentricity_pinion,
             'wheel': k * f.eccentricity_wheel, 'wear': wear}
 
 
 def rotor_bar_pulsation(config: SpindleConfig, t: float) -> float:
     """Return the broken rotor bar's torque pulsation A at time t."""
-    f = config.fault
-    if f.rotor_bar_pulsation <= 0.0 or t < f.rotor_bar_onset:
+    if config.fault.rotor_bar_pulsation <= 0.0:
         return 0.0
-    return min(0.5, f.rotor_bar_pulsation + f.rotor_bar_growth_rate * (
-        t - f.rotor_bar_onset))
+    return fault_size(config, 'rotor_bar', t)
 
 
 def looseness_clearance(config: SpindleConfig, t: float) -> float:
     """Return the loose housing's clearance at time t, m (0: not loose)."""
-    f = config.fault
-    if f.looseness_location == 'none' or t < f.looseness_onset:
+    if config.fault.looseness_location == 'none':
         return 0.0
-    return f.looseness_clearance + f.looseness_growth_rate * (
-        t - f.looseness_onset)
+    return fault_size(config, 'looseness', t)
 
 
 def loose_direction(config: SpindleConfig) -> np.ndarray:
@@ -486,7 +525,8 @@ def active_faults(config: SpindleConfig, t: float,
             'onset': f.gear_onset, 'characteristic_frequency_hz': fs,
             'frequencies_hz': {
                 'shaft': fs,
-                'mesh': g.z1 * abs(motor_speed) / (2.0 * math.pi)}})
+                'mesh': g.z1 * abs(motor_speed) / (2.0 * math.pi)},
+            'details': life(config, 'gear', t)})
     depth = bearing_depth(config, t)
     if depth > 0.0:
         fs = shaft_frequency(config, f.bearing_location, motor_speed)
@@ -501,7 +541,7 @@ def active_faults(config: SpindleConfig, t: float,
             'location': f.bearing_location, 'severity': depth,
             'severity_units': 'm', 'onset': f.bearing_onset,
             'characteristic_frequency_hz': freqs[key],
-            'frequencies_hz': freqs})
+            'frequencies_hz': freqs, 'details': life(config, 'bearing', t)})
     out.extend(shaft_fault_labels(config, t, motor_speed))
     return out
 
@@ -537,7 +577,9 @@ def shaft_fault_labels(config: SpindleConfig, t: float,
                 'severity_units': 'kg m', 'onset': f.unbalance_onset,
                 'characteristic_frequency_hz': fs,
                 'frequencies_hz': {'shaft': fs},
-                'details': {'force_n': me * (2.0 * math.pi * fs) ** 2}})
+                'details': dict(life(config, 'unbalance', t, getattr(
+                    f, f'unbalance_{shaft}')),
+                    force_n=me * (2.0 * math.pi * fs) ** 2)})
     mis = misalignment(config, t)
     if f.misalignment_stiffness > 0.0 and (
             mis['offset'] > 0.0 or mis['angle'] > 0.0):
@@ -546,7 +588,9 @@ def shaft_fault_labels(config: SpindleConfig, t: float,
             'name': 'misalignment', 'kind': 'misalignment',
             'location': 'motor-pinion coupling',
             'severity': mis['offset'], 'severity_units': 'm',
-            'details': {'angle_deg': mis['angle']},
+            'details': dict(life(config, 'misalignment', t,
+                                 f.misalignment_offset),
+                            angle_deg=mis['angle']),
             'onset': f.misalignment_onset,
             'characteristic_frequency_hz': 2.0 * fs,
             'frequencies_hz': {'shaft': fs, 'twice_shaft': 2.0 * fs,
@@ -562,7 +606,8 @@ def shaft_fault_labels(config: SpindleConfig, t: float,
             'characteristic_frequency_hz': 0.5 * fs,
             'frequencies_hz': {'shaft': fs, 'half_shaft': 0.5 * fs,
                                'one_and_half_shaft': 1.5 * fs,
-                               'twice_shaft': 2.0 * fs}})
+                               'twice_shaft': 2.0 * fs},
+            'details': life(config, 'looseness', t)})
     err = gear_errors(config, t)
     mesh = config.gear.z1 * abs(motor_speed) / (2.0 * math.pi)
     for gear in ('pinion', 'wheel'):
@@ -576,17 +621,22 @@ def shaft_fault_labels(config: SpindleConfig, t: float,
             'characteristic_frequency_hz': fs,
             'frequencies_hz': {'shaft': fs, 'mesh': mesh,
                                'mesh_minus_shaft': mesh - fs,
-                               'mesh_plus_shaft': mesh + fs}})
+                               'mesh_plus_shaft': mesh + fs},
+            'details': life(config, 'eccentricity', t,
+                            getattr(f, f'eccentricity_{gear}'))})
     if err['wear'] > 0.0:
         out.append({
             'name': 'wear', 'kind': 'wear', 'location': 'pinion-wheel mesh',
             'severity': err['wear'], 'severity_units': 'm',
             'onset': f.wear_onset, 'characteristic_frequency_hz': mesh,
             'frequencies_hz': {'mesh': mesh, 'twice_mesh': 2.0 * mesh,
-                               'three_times_mesh': 3.0 * mesh}})
+                               'three_times_mesh': 3.0 * mesh},
+            'details': life(config, 'wear', t)})
     amp = rotor_bar_pulsation(config, t)
     if amp > 0.0:
-        out.append(rotor_bar_label(config, amp, motor_speed))
+        label = rotor_bar_label(config, amp, motor_speed)
+        label['details'].update(life(config, 'rotor_bar', t))
+        out.append(label)
     return out
 
 

@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 import math
 from typing import Any, Dict, Iterable, Iterator, Mapping, Tuple
 
+from .growth import LAWS
+
 
 class ParameterError(ValueError):
     """A parameter value that is not allowed; the message is one line."""
@@ -363,6 +365,13 @@ class FaultParams:
     gear_growth_rate: float = spec(
         0.0, '1/s', 'growth of the severity per second after the onset '
         '(capped at 1)', 0.0, 10.0, runtime=True)
+    gear_growth_law: str = spec(
+        'linear', '', 'growth law of the severity from its onset '
+        '(model.growth: linear, exponential, paris; the rate is the growth '
+        'rate at the onset)', runtime=True, choices=LAWS)
+    gear_failure_threshold: float = spec(
+        1.0, '', 'severity at which the tooth fails: growth stops there and '
+        'time_to_failure counts down to it', 1e-6, 1.0, runtime=True)
     bearing_kind: str = spec(
         'none', '', "bearing spall (eq. 8): on the 'outer' race, the "
         "'inner' race or a 'ball'; 'none' for healthy bearings",
@@ -387,6 +396,13 @@ class FaultParams:
     bearing_growth_rate: float = spec(
         0.0, 'm/s', 'growth of the spall depth per second after the onset',
         0.0, 1e-3, runtime=True)
+    bearing_growth_law: str = spec(
+        'linear', '', 'growth law of the spall depth from its onset '
+        '(model.growth: linear, exponential, paris; the rate is the growth '
+        'rate at the onset)', runtime=True, choices=LAWS)
+    bearing_failure_threshold: float = spec(
+        1e-3, 'm', 'spall depth at which the bearing fails (growth stops, '
+        'time_to_failure counts down to it)', 1e-9, 1e-2, runtime=True)
     unbalance_motor: float = spec(
         0.0, 'kg m', 'unbalance m e of the motor (pinion) shaft: a mass m at '
         'radius e rotating with it, force m e Omega^2 on x1, y1; 0: none',
@@ -408,6 +424,13 @@ class FaultParams:
         0.0, '1/s', 'relative growth of both unbalances per second after '
         'the onset: m e (t) = m e (1 + rate (t - onset))', 0.0, 10.0,
         runtime=True)
+    unbalance_growth_law: str = spec(
+        'linear', '', 'growth law of the unbalance factor from its onset '
+        '(model.growth: linear, exponential, paris; the rate is the growth '
+        'rate at the onset)', runtime=True, choices=LAWS)
+    unbalance_failure_factor: float = spec(
+        10.0, '', 'growth factor of the unbalance at which it counts as '
+        'failed (growth stops)', 1.0, 1e3, runtime=True)
     misalignment_offset: float = spec(
         0.0, 'm', 'parallel offset of the pinion shaft axis from the motor '
         'axis at the motor-pinion coupling; 0 with misalignment_angle 0: '
@@ -434,6 +457,13 @@ class FaultParams:
     misalignment_growth_rate: float = spec(
         0.0, '1/s', 'relative growth of offset and angle per second after '
         'the onset', 0.0, 10.0, runtime=True)
+    misalignment_growth_law: str = spec(
+        'linear', '', 'growth law of the misalignment factor from its onset '
+        '(model.growth: linear, exponential, paris; the rate is the growth '
+        'rate at the onset)', runtime=True, choices=LAWS)
+    misalignment_failure_factor: float = spec(
+        10.0, '', 'growth factor of offset and angle at which the coupling '
+        'counts as failed (growth stops)', 1.0, 1e3, runtime=True)
     looseness_location: str = spec(
         'none', '', "bearing whose housing is loose on its seat: 'rb1', "
         "'rb2'; 'none' for tight housings", runtime=True,
@@ -459,6 +489,13 @@ class FaultParams:
     looseness_growth_rate: float = spec(
         0.0, 'm/s', 'growth of the clearance per second after the onset',
         0.0, 1e-3, runtime=True)
+    looseness_growth_law: str = spec(
+        'linear', '', 'growth law of the clearance from its onset '
+        '(model.growth: linear, exponential, paris; the rate is the growth '
+        'rate at the onset)', runtime=True, choices=LAWS)
+    looseness_failure_threshold: float = spec(
+        2e-3, 'm', 'clearance at which the housing counts as failed (growth '
+        'stops)', 1e-9, 1e-2, runtime=True)
     eccentricity_pinion: float = spec(
         0.0, 'm', 'eccentricity (runout) of the pinion: a transmission '
         'error e sin(theta + phase) along the line of action, once per '
@@ -478,6 +515,13 @@ class FaultParams:
     eccentricity_growth_rate: float = spec(
         0.0, '1/s', 'relative growth of both eccentricities per second '
         'after the onset', 0.0, 10.0, runtime=True)
+    eccentricity_growth_law: str = spec(
+        'linear', '', 'growth law of the eccentricity factor from its onset '
+        '(model.growth: linear, exponential, paris; the rate is the growth '
+        'rate at the onset)', runtime=True, choices=LAWS)
+    eccentricity_failure_factor: float = spec(
+        10.0, '', 'growth factor of the eccentricities at which they count '
+        'as failed (growth stops)', 1.0, 1e3, runtime=True)
     wear_depth: float = spec(
         0.0, 'm', 'distributed wear of every tooth: material lost away from '
         'the pitch line, a transmission error w (2 x - 1)^2 over each mesh '
@@ -488,17 +532,35 @@ class FaultParams:
     wear_growth_rate: float = spec(
         0.0, 'm/s', 'growth of the wear depth per second after the onset',
         0.0, 1e-3, runtime=True)
+    wear_growth_law: str = spec(
+        'linear', '', 'growth law of the wear depth from its onset '
+        '(model.growth: linear, exponential, paris; the rate is the growth '
+        'rate at the onset)', runtime=True, choices=LAWS)
+    wear_failure_threshold: float = spec(
+        1e-3, 'm', 'wear depth at which the gear counts as failed (growth '
+        'stops)', 1e-9, 1e-2, runtime=True)
     rotor_bar_pulsation: float = spec(
         0.0, '', 'broken rotor bar(s): relative pulsation A of the eq. 19 '
         'motor torque, T (1 + A cos(2 p (field angle - rotor angle))), at '
         'twice the slip frequency 2 s f; the eq. 19 law has no currents, '
         'so A is given, not derived from the number of broken bars; 0: '
         'none', 0.0, 0.5, runtime=True)
+    growth_exponent: float = spec(
+        2.0, '', 'exponent n of the paris growth law, da/dt = r (a / '
+        'a0)^n, shared by every fault that uses it', 1.0, 10.0,
+        lo_open=True, runtime=True)
     rotor_bar_onset: float = spec(0.0, 's', 'time from which the rotor bar '
                                   'is broken', 0.0, 1e6, runtime=True)
     rotor_bar_growth_rate: float = spec(
         0.0, '1/s', 'growth of the pulsation A per second after the onset '
         '(capped at 0.5)', 0.0, 1.0, runtime=True)
+    rotor_bar_growth_law: str = spec(
+        'linear', '', 'growth law of the torque pulsation from its onset '
+        '(model.growth: linear, exponential, paris; the rate is the growth '
+        'rate at the onset)', runtime=True, choices=LAWS)
+    rotor_bar_failure_threshold: float = spec(
+        0.5, '', 'torque pulsation at which the rotor counts as failed '
+        '(growth stops)', 1e-4, 0.5, runtime=True)
 
 
 COMPONENTS: Dict[str, type] = {
