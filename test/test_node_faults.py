@@ -119,3 +119,30 @@ def test_labels_truth_and_readings(running):
                          Parameter('fault.gear_kind', value='none')])
     spin(0.5)
     assert msgs['fault_labels'][-1].status == []
+
+
+def test_new_faults_set_at_run_time(running):
+    """Issue 10 faults by parameter set: labels follow, bad values refused."""
+    node, msgs, spin = running
+    spin(0.5)
+    result = node.set_parameters([
+        Parameter('fault.unbalance_motor', value=2e-4),
+        Parameter('fault.misalignment_angle', value=3.0),
+        Parameter('fault.rotor_bar_pulsation', value=0.03),
+        Parameter('fault.rotor_bar_growth_rate', value=0.01),
+        Parameter('fault.rotor_bar_growth_law', value='exponential')])
+    assert all(r.successful for r in result)
+    bad = node.set_parameters([Parameter('fault.looseness_location',
+                                         value='rb3')])
+    assert not bad[0].successful
+    assert node.config.fault.looseness_location == 'none'
+    spin(1.0)
+    last = _statuses(msgs['fault_labels'][-1])
+    assert set(last) == {'fault/gear', 'fault/unbalance_motor',
+                         'fault/misalignment', 'fault/broken_rotor_bar'}
+    assert float(last['fault/unbalance_motor']['severity']) == \
+        pytest.approx(2e-4)
+    rotor = last['fault/broken_rotor_bar']
+    # growing: a finite, positive time to failure (threshold 0.5)
+    assert 0.0 < float(rotor['time_to_failure']) < 0.03 / 0.01 * 3.0
+    assert float(rotor['twice_slip_hz']) > 0.0
