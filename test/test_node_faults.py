@@ -19,6 +19,7 @@ In-process: the node and a probe share one rclpy context and one executor
 (no colcon build, no subprocess), running 10x faster than real time.
 """
 
+import math
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -129,7 +130,7 @@ def test_new_faults_set_at_run_time(running):
         Parameter('fault.unbalance_motor', value=2e-4),
         Parameter('fault.misalignment_angle', value=3.0),
         Parameter('fault.rotor_bar_pulsation', value=0.03),
-        Parameter('fault.rotor_bar_growth_rate', value=0.01),
+        Parameter('fault.rotor_bar_growth_rate', value=0.001),
         Parameter('fault.rotor_bar_growth_law', value='exponential')])
     assert all(r.successful for r in result)
     bad = node.set_parameters([Parameter('fault.looseness_location',
@@ -143,6 +144,11 @@ def test_new_faults_set_at_run_time(running):
     assert float(last['fault/unbalance_motor']['severity']) == \
         pytest.approx(2e-4)
     rotor = last['fault/broken_rotor_bar']
-    # growing: a finite, positive time to failure (threshold 0.5)
-    assert 0.0 < float(rotor['time_to_failure']) < 0.03 / 0.01 * 3.0
+    # growing from onset 0: the label's time plus its time to failure is
+    # the failure time of the exponential law, 30 ln(0.5 / 0.03) = 84.4 s
+    # (at the last label's time; 10x real time, so well before failure)
+    t = float(msgs['fault_labels'][-1].header.stamp.sec) + \
+        msgs['fault_labels'][-1].header.stamp.nanosec * 1e-9
+    assert t + float(rotor['time_to_failure']) == pytest.approx(
+        30.0 * math.log(0.5 / 0.03), rel=1e-3)
     assert float(rotor['twice_slip_hz']) > 0.0
