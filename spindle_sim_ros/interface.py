@@ -43,8 +43,15 @@ SENSOR_NAMES: Tuple[str, ...] = ('rb1', 'rb2')
 HISTORY_SECONDS = 2.0
 
 #: depth of the command subscriptions: a burst of commands while a tick
-#: catches up must be taken (and checked, and counted), not overwritten
-COMMAND_DEPTH = 100
+#: catches up must be taken (and checked, and counted), not overwritten.
+#: A reliable reader acknowledges what its history holds, so this is the
+#: backlog a slow node absorbs: 3.3 s of a 3 kHz flood (issue 12.10: at
+#: 100, half of such a flood was lost uncounted); a few hundred kB
+COMMAND_DEPTH = 10000
+
+#: depth of the service request queues: 100 simultaneous calls all
+#: answered (the rmw default, 10, dropped 53 of them: issue 12.11)
+SERVICE_DEPTH = 1000
 
 
 @dataclass(frozen=True)
@@ -151,12 +158,12 @@ SUBSCRIPTIONS: Tuple[Endpoint, ...] = (
 #: services
 SERVICES: Tuple[Endpoint, ...] = (
     Endpoint('start', 'std_srvs/srv/Trigger',
-             'energise the motor (start-up transient)', depth=''),
+             'energise the motor (start-up transient)', depth=SERVICE_DEPTH),
     Endpoint('stop', 'std_srvs/srv/Trigger',
-             'de-energise the motor (coast-down)', depth=''),
+             'de-energise the motor (coast-down)', depth=SERVICE_DEPTH),
     Endpoint('reset', 'std_srvs/srv/Trigger',
              'back to rest, motor off, commands cleared; time runs on',
-             depth=''),
+             depth=SERVICE_DEPTH),
 )
 
 #: topics of a condition monitor (not the node): the detection format of
@@ -204,6 +211,10 @@ DIAGNOSTIC_KEYS: Tuple[Tuple[str, str], ...] = (
      'rclpy or by the model checks)'),
     ('numerical_errors', 'divergences caught (model reset to rest), since '
      'the start'),
+    ('tick_errors', 'other failures inside a tick (the block put back and '
+     'run again; an invalid scenario event skipped), since the start'),
+    ('duplicate_nodes', 'other nodes seen with this name and namespace '
+     '(their streams interleave: ERROR)'),
     ('load_torque_cmd_nm', 'load torque commanded on cmd/load_torque, N m'),
     ('cutting_force_tangential_n', 'tangential force commanded on '
      'cmd/cutting, N'),
@@ -325,4 +336,5 @@ def markdown_tables() -> str:
     lines += ['', '| service | type | what it does |', '|---|---|---|']
     for row in SERVICES:
         lines.append(f'| `{row.name}` | `{row.type}` | {row.content} |')
+    lines += ['', f'Service request queues: depth {SERVICE_DEPTH}.']
     return '\n'.join(lines) + '\n'

@@ -26,9 +26,11 @@ every message is its header stamp (simulated time), so a bag starts at
 t = 0 and its time axis is the simulation's.
 
 Topics the node publishes on a wall-clock timer are written on the
-simulated clock instead: ``diagnostics`` once per simulated second (same
-key-values as the node; the achieved real-time factor is the batch
-run's), ``/clock`` once per block when ``publish_clock`` is set.
+simulated clock instead: ``diagnostics`` once per simulated second (the
+node's :class:`~spindle_sim_ros.telemetry.Telemetry` record: the same
+keys, levels and messages; the achieved real-time factor is the batch
+run's, the pacing counters 0), ``/clock`` once per block when
+``publish_clock`` is set.
 ``fault_labels`` (transient-local, as the node's) holds the labels of
 :mod:`spindle_sim_ros.fault_topics` at t = 0 and then whenever they change
 (evaluated at each block's last sample with the block-mean motor speed
@@ -39,84 +41,36 @@ up).
 arrays with rosbags alone (no rclpy).
 """
 
-from collections import defaultdict
-from io import BytesIO
 import json
-import math
 import os
 import struct
 from typing import Any, Dict, Iterable, Optional
 
 import numpy as np
 
+from . import interface
 from .model import Block, Commands, SIGNALS, SpindleConfig
-from .model.kernel import C_OMEGA_SYNC
+from .node_params import NodeParams
+from .private_api import BulkMcap, imu_stamp
+from .telemetry import RunState, Telemetry
 
-#: relative topic -> ROS 2 type, as the node creates them
-TOPIC_TYPES = {
-    'vibration': 'sensor_msgs/msg/PointCloud2',
-    'truth': 'sensor_msgs/msg/PointCloud2',
-    'joint_states': 'sensor_msgs/msg/JointState',
-    'mesh_force': 'geometry_msgs/msg/WrenchStamped',
-    'accel/rb1': 'sensor_msgs/msg/Imu',
-    'accel/rb2': 'sensor_msgs/msg/Imu',
-    'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
-    'fault_labels': 'diagnostic_msgs/msg/DiagnosticArray',
-}
-CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
+#: relative topic -> ROS 2 type of the topics every bag has (and /clock
+#: with ``publish_clock``)
+TOPIC_TYPES = {t.name: t.type for t in interface.topics(False)}
 #: custom_data keys of the bag's metadata.yaml
 META_CONFIG = 'spindle_sim_ros.config'
 META_SCENARIO = 'spindle_sim_ros.scenario'
+resolve = interface.resolve
 
 
-def resolve(namespace: str, topic: str) -> str:
-    """Return the absolute name of a relative topic in ``namespace``."""
-    if topic.startswith('/'):
-        return topic
-    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
-    return f'{ns}/{topic}'
-
-
-def _qos(depth: int, transient_local: bool = False):
+def _qos(row: interface.Endpoint, depth: int):
     from rosbags.interfaces import Qos, QosDurability, QosHistory, \
         QosLiveliness, QosReliability, QosTime
     zero = QosTime(0, 0)
     return Qos(QosHistory.KEEP_LAST, depth, QosReliability.RELIABLE,
-               QosDurability.TRANSIENT_LOCAL if transient_local
+               QosDurability.TRANSIENT_LOCAL if row.transient_local
                else QosDurability.VOLATILE, zero, zero,
                QosLiveliness.AUTOMATIC, zero, False)
-
-
-class RunState:
-    """
-    The node's run-state classification (stopped/run-up/steady/coast-down).
-
-    Same rule and thresholds as ``SpindleSimNode._classify``: steady when
-    the block-mean motor speed changes by less than ``STEADY_SLOPE`` of the
-    synchronous speed per second.
-    """
-
-    def __init__(self):
-        from .node import STEADY_SLOPE, STOPPED_SPEED
-        self.steady_slope, self.stopped_speed = STEADY_SLOPE, STOPPED_SPEED
-        self.state = 'stopped'
-        self._prev: Optional[float] = None
-
-    def update(self, block: Block, commands: Commands, model) -> str:
-        """Classify one block and return the state."""
-        speed = block['motor_speed']
-        mean = float(speed.mean())
-        sync = model.command_vector(commands)[C_OMEGA_SYNC]
-        if not commands.motor_on:
-            self.state = 'stopped' if abs(speed[-1]) < \
-                self.stopped_speed * sync else 'coast-down'
-        elif self._prev is not None and abs(mean - self._prev) * \
-                block.rate / len(block) < self.steady_slope * sync:
-            self.state = 'steady'
-        else:
-            self.state = 'run-up'
-        self._prev = mean
-        return self.state
 
 
 class BagRecorder:
@@ -140,6 +94,9 @@ class BagRecorder:
         Namespace the relative topics resolve in (the node's ``__ns``).
     custom_data : dict, optional
         Extra ``{key: str}`` for the bag's metadata.
+    real_time_factor, max_lag : float, optional
+        The node's parameters of the same names, reported in diagnostics
+        as the node reports them (default: the node's defaults).
     compression : str
         ``'none'`` or ``'zstd'`` (zstd-compressed MCAP chunks).
 
@@ -155,6 +112,8 @@ class BagRecorder:
                  hardware_id: str = 'virtual_spindle',
                  publish_clock: bool = False, namespace: str = '/',
                  custom_data: Optional[Dict[str, str]] = None,
+                 real_time_factor: Optional[float] = None,
+                 max_lag: Optional[float] = None,
                  compression: str = 'none'):
         from rclpy.serialization import serialize_message
         from rosbags.rosbag2 import StoragePlugin, Writer
@@ -169,9 +128,19 @@ class BagRecorder:
         self.hardware_id = hardware_id
         self.namespace = namespace
         self.run_state = RunState()
+        defaults = NodeParams()
+        # the node's diagnostics record: a batch run has no pacer, so the
+        # lag, overrun and rejection counters stay 0
+        self.telemetry = Telemetry(
+            rate_hz=self.rate, imu_rate_hz=config.sensor.imu_rate_hz,
+            gear_teeth=config.gear.z1,
+            real_time_factor=defaults.real_time_factor
+            if real_time_factor is None else float(real_time_factor),
+            max_lag_s=defaults.max_lag if max_lag is None
+            else float(max_lag),
+            name=resolve(namespace, 'spindle_sim'))
         self.counts: Dict[str, int] = {}
         self._next_diag = 0  # sample index of the next diagnostics message
-        self._blocks = 0
         self.path = path
         typestore = get_typestore(Stores.ROS2_JAZZY)
         self._typestore = typestore
@@ -192,28 +161,15 @@ class BagRecorder:
                              'or zstd')
         self.writer.open()
         self._open = True
-        # the node's writer history: HISTORY_SECONDS of simulated time
-        from .node import HISTORY_SECONDS
-        blocks = max(10, int(math.ceil(HISTORY_SECONDS * self.rate
-                                       / block_size)))
-        imu = max(100, int(math.ceil(HISTORY_SECONDS
-                                     * config.sensor.imu_rate_hz)))
+        # the QoS the node offers (its writer history depths)
         self.connections = {}
-        for topic, msgtype in TOPIC_TYPES.items():
-            if topic == 'fault_labels':
-                qos = _qos(1, True)
-            elif topic == 'diagnostics':
-                qos = _qos(10)
-            else:
-                qos = _qos(imu if topic.startswith('accel/') else blocks)
-            self.connections[topic] = self.writer.add_connection(
-                resolve(namespace, topic), msgtype, typestore=typestore,
-                offered_qos_profiles=[qos])
-        if publish_clock:
-            self.connections['/clock'] = self.writer.add_connection(
-                '/clock', CLOCK_TYPE, typestore=typestore,
-                offered_qos_profiles=[_qos(10)])
-        self._bulk = _BulkMcap.attach(self.writer)
+        for row in interface.topics(publish_clock):
+            depth = interface.history_depth(
+                row, self.rate, config.sensor.imu_rate_hz, block_size)
+            self.connections[row.name] = self.writer.add_connection(
+                resolve(namespace, row.name), row.type, typestore=typestore,
+                offered_qos_profiles=[_qos(row, depth)])
+        self._bulk = BulkMcap.attach(self.writer)
         self._clouds = {'vibration': _CloudCdr(serialize_message),
                         'truth': _CloudCdr(serialize_message)}
         # fault labels: at t = 0, then whenever they change (fault_topics'
@@ -280,7 +236,7 @@ class BagRecorder:
                     self.counts[topic] = self.counts.get(topic, 0) + len(msg)
                     continue
                 for m in msg:
-                    self._write(topic, _imu_stamp(m), m)
+                    self._write(topic, _stamp(m), m)
             elif topic == 'joint_states':
                 last = block.start_index + len(block) - 1
                 self._write(topic, int(ns(last, self.rate)[0]), msg)
@@ -288,8 +244,10 @@ class BagRecorder:
                 self._write(topic, t0, self._clouds[topic].serialize(msg))
             else:
                 self._write(topic, t0, msg)
-        self._blocks += 1
         state = self.run_state.update(block, commands, model)
+        self.telemetry.take_block(block, state)
+        self.telemetry.commands = commands
+        self.telemetry.achieved_real_time_factor = achieved_rtf
         end = block.start_index + len(block)
         if '/clock' in self.connections:
             last = end - 1
@@ -301,49 +259,18 @@ class BagRecorder:
         self._write_labels(end - 1, model.config,
                            float(np.mean(block['motor_speed'])))
         while self._next_diag < end:
-            self._write_diagnostics(end, block, commands, state,
-                                    achieved_rtf)
+            self._write_diagnostics(end)
             self._next_diag += int(round(self.rate))
 
-    def _write_diagnostics(self, index: int, block: Block,
-                           commands: Commands, state: str,
-                           achieved_rtf: float) -> None:
-        from diagnostic_msgs.msg import DiagnosticStatus
-        rpm = 60.0 / (2.0 * math.pi)
-        motor = float(block['motor_speed'][-1])
-        spindle = float(block['spindle_speed'][-1])
-        rate = self.rate
-        values = {
-            'state': state,
-            'sim_time_s': index / rate,
-            'samples': index,
-            'blocks': self._blocks,
-            'motor_on': commands.motor_on,
-            'motor_speed_rpm': motor * rpm,
-            'spindle_speed_rpm': spindle * rpm,
-            'mesh_frequency_hz': abs(motor) / (2.0 * math.pi)
-            * self.config.gear.z1,
-            'real_time_factor': achieved_rtf,
-            'achieved_real_time_factor': achieved_rtf,
-            'overruns': 0,
-            'max_lateness_ms': 0.0,
-            'rejected_commands': 0,
-            'rejected_parameters': 0,
-            'numerical_errors': 0,
-            'load_torque_cmd_nm': commands.load_torque,
-            'cutting_force_tangential_n': commands.cutting_force_tangential,
-            'cutting_force_normal_n': commands.cutting_force_normal,
-            'cutting_torque_nm': commands.cutting_torque,
-            'daq_rate_hz': rate,
-            'imu_rate_hz': self.config.sensor.imu_rate_hz,
-        }
-        name = resolve(self.namespace, 'spindle_sim').lstrip('/')
+    def _write_diagnostics(self, index: int) -> None:
+        # the node's record: same keys, level and message rules
+        level, message, values = self.telemetry.status()
         status = self._messages.diagnostic_status(
-            f'/{name}: simulation', self.hardware_id, DiagnosticStatus.OK,
-            state, values)
+            f'{self.telemetry.name}: simulation', self.hardware_id, level,
+            message, values)
         self._write('diagnostics', int(self._messages.sample_times_ns(
-            index, rate)[0]), self._messages.diagnostic_array(
-                self._messages.index_to_time(index, rate), [status]))
+            index, self.rate)[0]), self._messages.diagnostic_array(
+                self._messages.index_to_time(index, self.rate), [status]))
 
     # -- closing -------------------------------------------------------------
 
@@ -471,155 +398,10 @@ class _CloudCdr:
                 and bytes(back.data) == bytes(msg.data))
 
 
-class _BulkMcap:
-    """
-    Append many equally long serialized messages to a rosbags MCAP chunk.
-
-    The Imu stream is 3200 messages per simulated second, and rosbags'
-    per-message ``write`` (about 5 us each) would be a third of a batch
-    run's time. This writes a block's messages of one topic as one numpy
-    array of MCAP Message records into the writer's open chunk and updates
-    the same indexes and counters ``Writer.write`` does. It also replaces
-    the storage's ``close_chunk`` by one that writes the chunk's message
-    index with numpy. The file is byte for byte the one ``Writer.write``
-    would give (a test compares them). It relies on rosbags' MCAP writer
-    internals (checked in :meth:`attach`; rosbags is pinned in
-    requirements.txt); when they differ, the recorder falls back to
-    ``Writer.write``. Tests also read the bags back with rosbags and with
-    the independent ``mcap`` reader.
-    """
-
-    #: MCAP Message record: opcode, length, channel id, sequence,
-    #: log time, publish time, then the data
-    HEADER = 1 + 8 + 2 + 4 + 8 + 8
-
-    def __init__(self, writer):
-        self.writer = writer
-        self.storage = writer.storage
-        # rosbags writes a chunk's message index one uint64 at a time
-        # (70000 Python calls per simulated 10 s); the same bytes from numpy
-        self.storage.close_chunk = self._close_chunk
-
-    def _close_chunk(self) -> None:
-        """Close the pending chunk: rosbags' close_chunk, index by numpy."""
-        from rosbags.rosbag2 import storage_mcap as sm
-        st = self.storage
-        chunk = st.chunk
-        rec = BytesIO()
-        sm.write_uint64(rec, chunk.message_start_time)
-        sm.write_uint64(rec, chunk.message_end_time)
-        sm.write_uint64(rec, chunk.bio.tell())
-        sm.write_uint32(rec, 0)
-        compressed = st.compressor(chunk.bio.getvalue())
-        sm.write_string(rec, st.compression)
-        sm.write_uint64(rec, len(compressed))
-        rec.write(compressed)
-        chunk_start = st.bio.tell()
-        sm.write_record(st.bio, 0x06, rec)
-        chunk_end = st.bio.tell()
-        offsets = []
-        for cid, msgs in chunk.msgs.items():
-            offsets.append((cid, st.bio.tell()))
-            rec = BytesIO()
-            sm.write_uint16(rec, cid)
-            sm.write_uint32(rec, len(msgs) * 16)
-            rec.write(np.asarray(msgs, dtype='<u8').tobytes())
-            sm.write_record(st.bio, 0x07, rec)
-        rec = BytesIO()
-        sm.write_uint64(rec, chunk.message_start_time)
-        sm.write_uint64(rec, chunk.message_end_time)
-        sm.write_uint64(rec, chunk_start)
-        sm.write_uint64(rec, chunk_end - chunk_start)
-        sm.write_uint32(rec, len(offsets) * 10)
-        for cid, offset in offsets:
-            sm.write_uint16(rec, cid)
-            sm.write_uint64(rec, offset)
-        sm.write_uint64(rec, st.bio.tell() - chunk_end)
-        sm.write_string(rec, st.compression)
-        sm.write_uint64(rec, len(compressed))
-        sm.write_uint64(rec, chunk.bio.tell())
-        st.chunks.append(rec)
-        st.chunk = type(chunk)(2 ** 63 - 1, 0, BytesIO(), defaultdict(list))
-
-    @classmethod
-    def attach(cls, writer) -> Optional['_BulkMcap']:
-        """Return a bulk writer for ``writer``, or None if unsupported."""
-        storage = getattr(writer, 'storage', None)
-        chunk = getattr(storage, 'chunk', None)
-        from rosbags.rosbag2 import storage_mcap as sm
-        helpers = all(hasattr(sm, f) for f in (
-            'write_uint16', 'write_uint32', 'write_uint64', 'write_string',
-            'write_record'))
-        needed = (helpers and hasattr(storage, 'close_chunk')
-                  and hasattr(storage, 'compressor')
-                  and hasattr(storage, 'compression')
-                  and hasattr(storage, 'chunks')
-                  and hasattr(storage, 'bio')
-                  and hasattr(storage, 'channel_stats')
-                  and hasattr(storage, 'message_start_time')
-                  and hasattr(chunk, 'bio') and hasattr(chunk, 'msgs')
-                  and hasattr(chunk, 'message_start_time')
-                  and hasattr(writer, 'counts')
-                  and hasattr(writer, 'min_timestamp')
-                  and type(storage).__name__ == 'McapWriter')
-        return cls(writer) if needed else None
-
-    def write(self, connection, payloads) -> None:
-        """Write serialized Imu messages, log time = their header stamp."""
-        size, n = len(payloads[0]), len(payloads)
-        joined = b''.join(payloads)
-        # one frame_id per stream: every message has the template's size
-        if len(joined) != n * size:
-            for p in payloads:
-                self.writer.write(connection, _imu_stamp(p), p)
-            return
-        body = np.frombuffer(joined, np.uint8).reshape(n, size)
-        # header.stamp: sec, nanosec after the 4-byte CDR encapsulation
-        stamp = body[:, 4:12].copy().view('<u4')
-        times = stamp[:, 0].astype(np.int64) * 10 ** 9 + stamp[:, 1]
-        rec_size = self.HEADER + size
-        dtype = np.dtype({'names': ['op', 'length', 'channel', 'sequence',
-                                    'log_time', 'publish_time'],
-                          'formats': ['u1', '<u8', '<u2', '<u4', '<u8',
-                                      '<u8'],
-                          'offsets': [0, 1, 9, 11, 15, 23],
-                          'itemsize': rec_size})
-        raw = np.empty((n, rec_size), np.uint8)
-        rec = raw.view(dtype).reshape(n)
-        rec['op'] = 0x05
-        rec['length'] = rec_size - 9
-        rec['channel'] = connection.id
-        rec['sequence'] = 0  # rosbags writes 0 too
-        rec['log_time'] = times
-        rec['publish_time'] = times
-        raw[:, self.HEADER:] = body
-        st = self.storage
-        chunk = st.chunk
-        base = chunk.bio.tell()
-        chunk.bio.write(raw.tobytes())
-        first, last = int(times.min()), int(times.max())
-        chunk.msgs[connection.id].extend(
-            zip(times.tolist(), range(base, base + n * rec_size, rec_size)))
-        chunk.message_start_time = min(first, chunk.message_start_time)
-        chunk.message_end_time = max(last, chunk.message_end_time)
-        st.message_start_time = min(first, st.message_start_time)
-        st.message_end_time = max(last, st.message_end_time)
-        st.channel_stats[connection.id] += n
-        w = self.writer
-        w.counts[connection.id] += n
-        w.min_timestamp = min(first, w.min_timestamp)
-        w.max_timestamp = max(last, w.max_timestamp)
-        if chunk.bio.tell() > 2 ** 20:
-            st.close_chunk()
-
-
-def _imu_stamp(msg) -> int:
+def _stamp(msg) -> int:
     if isinstance(msg, bytes):
-        # CDR: 4-byte encapsulation header, then header.stamp sec, nanosec
-        sec, nanosec = struct.unpack_from('<iI', msg, 4)
-    else:
-        sec, nanosec = msg.header.stamp.sec, msg.header.stamp.nanosec
-    return sec * 10 ** 9 + nanosec
+        return imu_stamp(msg)
+    return msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
 
 
 def directory_size(path: str) -> int:

@@ -234,7 +234,7 @@ def test_fast_paths_equal_rosbags_write_and_rclpy(tmp_path, monkeypatch):
     fast, fast_msgs = record('fast')
     assert fast._bulk is not None  # the fast paths were taken
     assert all(c._ok for c in fast._clouds.values())
-    monkeypatch.setattr(recording._BulkMcap, 'attach',
+    monkeypatch.setattr(recording.BulkMcap, 'attach',
                         classmethod(lambda cls, writer: None))
     monkeypatch.setattr(recording._CloudCdr, 'serialize',
                         lambda self, msg: self._rclpy(msg))

@@ -35,12 +35,15 @@ from geometry_msgs.msg import Wrench
 from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
 import numpy as np
+from poisoned_sim import executable as poisoned_executable, POISON_ENV
 import pytest
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters, \
     SetParametersAtomically
-from spindle_sim_ros.harness import Contiguity, diag_float, installed_env
+from spindle_sim_ros.commands import MAX_CUTTING_FORCE, MAX_TORQUE
+from spindle_sim_ros.harness import Contiguity, diag_float, installed_env, \
+    NodeProcess
 from spindle_sim_ros.harness.experiments import overload, soak
 from spindle_sim_ros.harness.probe import StreamChecker
 from spindle_sim_ros.model import Commands, NumericalError, ParameterError, \
@@ -48,7 +51,6 @@ from spindle_sim_ros.model import Commands, NumericalError, ParameterError, \
 from spindle_sim_ros.model import kernel
 from spindle_sim_ros.model.drive import synchronous_speed
 from spindle_sim_ros.model.params import all_fields, coerce
-from spindle_sim_ros.node import MAX_CUTTING_FORCE, MAX_TORQUE, POISON_ENV
 from spindle_sim_ros.node_params import node_fields, node_params_from
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -384,6 +386,8 @@ class Hostile:
     def expected(self, name, value):
         """Return whether the node must accept ``name = value``."""
         info = INFOS.get(name)
+        if info is not None and info.type is float and type(value) is int:
+            value = float(value)  # 45 for 45.0, as users type it
         if info is None or not info.runtime or type(value) is not info.type:
             return False
         try:
@@ -407,7 +411,8 @@ class Hostile:
         self.parameters += 1
         assert result.successful == want, (name, value, result.reason)
         if want:
-            self.accepted[name] = value
+            self.accepted[name] = float(value) if type(value) is int and \
+                INFOS[name].type is float else value
         else:
             self.rejected_parameters += 1
             assert result.reason  # always a reason
@@ -567,11 +572,15 @@ def test_overload_reported_caught_up_and_resynchronised(sim_exe, tmp_path):
 POISON_AT = 8.0  # s of simulated time
 
 
-def test_diverged_state_reports_error_resets_and_goes_on(start):
-    # the test-only hook overwrites the state with NaN at t = 8 s (4 s of
-    # wall time), as a diverging integration would
-    node = start('-p', 'real_time_factor:=2.0',
-                 extra_env={POISON_ENV: str(POISON_AT)})
+def test_diverged_state_reports_error_resets_and_goes_on(sim_exe, tmp_path):
+    # test/poisoned_sim.py, the node with a forced divergence, overwrites
+    # the state with NaN at t = 8 s (4 s of wall time), as a diverging
+    # integration would (the production node has no such hook)
+    node = NodeProcess(['-p', 'status_period:=0.0', '-p',
+                        'real_time_factor:=2.0'], sim_exe[1],
+                       exe=poisoned_executable(str(tmp_path)),
+                       log=str(tmp_path / 'sim.log'),
+                       extra_env={POISON_ENV: str(POISON_AT)})
     checker = StreamChecker()
     try:
         assert checker.wait_for_data(60.0)

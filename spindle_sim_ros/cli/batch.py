@@ -208,7 +208,8 @@ def main(argv=None):
                 extra[META_SCENARIO] = f.read()
         recorder = BagRecorder(args.out, config, node.block_size,
                                node.frame_prefix, node.hardware_id,
-                               node.publish_clock, args.namespace, extra)
+                               node.publish_clock, args.namespace, extra,
+                               node.real_time_factor, node.max_lag)
     interrupted = []
 
     def on_signal(signum, frame):

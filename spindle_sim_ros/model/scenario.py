@@ -59,7 +59,7 @@ block size the caller uses.
 
 from dataclasses import dataclass, field
 import math
-from typing import Any, Dict, Iterator, List, Optional, Tuple
+from typing import Any, Callable, Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
 import yaml
@@ -461,7 +461,9 @@ class ScenarioRunner:
             yield a, b - a, list(self.events_until(a + 1, a))
 
     def advance(self, model: SpindleModel, state: SpindleState, n: int,
-                commands: Commands) -> Tuple[SpindleModel, Commands, Block]:
+                commands: Commands, on_error: Optional[Callable[
+                    [Event, ParameterError], None]] = None
+                ) -> Tuple[SpindleModel, Commands, Block]:
         """
         Advance ``state`` by ``n`` samples, applying the events on the way.
 
@@ -475,6 +477,11 @@ class ScenarioRunner:
             Block length, samples.
         commands : Commands
             Commands in force before the block's own events.
+        on_error : callable, optional
+            ``on_error(event, err)`` when an event's parameter change is
+            invalid on the model in force (the node's parameters may have
+            changed at run time since the scenario was checked): the
+            change is skipped, its commands still apply. Default: raise.
 
         Returns
         -------
@@ -489,8 +496,13 @@ class ScenarioRunner:
             for event in events:
                 commands = commands.replace(**event.commands)
                 if event.parameters:
-                    model = SpindleModel(
-                        model.config.replace(**event.parameters))
+                    try:
+                        model = SpindleModel(
+                            model.config.replace(**event.parameters))
+                    except ParameterError as err:
+                        if on_error is None:
+                            raise
+                        on_error(event, err)
             parts.append(model.advance(state, length, commands).data)
         data = parts[0] if len(parts) == 1 else np.concatenate(parts)
         return model, commands, Block(start, model.rate, data)

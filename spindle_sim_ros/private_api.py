@@ -1,0 +1,211 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Every use of a private API of rclpy or rosbags, in one place.
+
+Each function here has a fast (or only) path through another library's
+internals and a public fallback, and says which one it took (None, or
+an attribute), so test/test_private_api.py fails when an upgrade of rclpy
+or rosbags silently drops a fast path:
+
+- :func:`parameter_overrides`: ``Node._parameter_overrides`` (rclpy), the
+  ``-p``/``--params-file`` values before they are declared, so the node
+  names an unknown parameter at start and takes ``50`` for a float;
+- :func:`raw_publisher`: ``Publisher._Publisher__publisher.publish_raw``
+  (rclpy's C handle), publishing serialized Imu messages without the
+  Python wrapper (about half the cost per message);
+- :class:`BulkMcap`: rosbags' MCAP writer internals, writing a block's
+  Imu messages as one numpy array.
+"""
+
+from collections import defaultdict
+from io import BytesIO
+import struct
+from typing import Callable, Dict, Optional
+
+import numpy as np
+
+
+def parameter_overrides(node) -> Optional[Dict[str, object]]:
+    """
+    Return rclpy's ``{name: Parameter}`` overrides of ``node``, or None.
+
+    The dict is the node's own: replacing an entry changes what a later
+    ``declare_parameter`` takes. None when rclpy no longer has it (the
+    node then cannot name unknown parameters before declaring).
+    """
+    overrides = getattr(node, '_parameter_overrides', None)
+    return overrides if isinstance(overrides, dict) else None
+
+
+def raw_publisher(publisher) -> Optional[Callable[[bytes], None]]:
+    """
+    Return the C-level ``publish_raw`` of an rclpy publisher, or None.
+
+    None when rclpy lacks it; ``Publisher.publish(bytes)`` (public, about
+    twice the Python cost per message) is then the way.
+    """
+    handle = getattr(publisher, '_Publisher__publisher', None)
+    publish = getattr(handle, 'publish_raw', None)
+    return publish if callable(publish) else None
+
+
+def imu_stamp(payload: bytes) -> int:
+    """Return the header stamp of a serialized (CDR) message, ns."""
+    # 4-byte encapsulation header, then header.stamp sec, nanosec
+    sec, nanosec = struct.unpack_from('<iI', payload, 4)
+    return sec * 10 ** 9 + nanosec
+
+
+class BulkMcap:
+    """
+    Append many equally long serialized messages to a rosbags MCAP chunk.
+
+    The Imu stream is 3200 messages per simulated second, and rosbags'
+    per-message ``write`` (about 5 us each) would be a third of a batch
+    run's time. This writes a block's messages of one topic as one numpy
+    array of MCAP Message records into the writer's open chunk and updates
+    the same indexes and counters ``Writer.write`` does. It also replaces
+    the storage's ``close_chunk`` by one that writes the chunk's message
+    index with numpy. The file is byte for byte the one ``Writer.write``
+    would give (a test compares them). It relies on rosbags' MCAP writer
+    internals (checked in :meth:`attach`; rosbags is pinned in
+    requirements.txt); when they differ, the recorder falls back to
+    ``Writer.write``. Tests also read the bags back with rosbags and with
+    the independent ``mcap`` reader.
+    """
+
+    #: MCAP Message record: opcode, length, channel id, sequence,
+    #: log time, publish time, then the data
+    HEADER = 1 + 8 + 2 + 4 + 8 + 8
+
+    def __init__(self, writer):
+        self.writer = writer
+        self.storage = writer.storage
+        # rosbags writes a chunk's message index one uint64 at a time
+        # (70000 Python calls per simulated 10 s); the same bytes from numpy
+        self.storage.close_chunk = self._close_chunk
+
+    def _close_chunk(self) -> None:
+        """Close the pending chunk: rosbags' close_chunk, index by numpy."""
+        from rosbags.rosbag2 import storage_mcap as sm
+        st = self.storage
+        chunk = st.chunk
+        rec = BytesIO()
+        sm.write_uint64(rec, chunk.message_start_time)
+        sm.write_uint64(rec, chunk.message_end_time)
+        sm.write_uint64(rec, chunk.bio.tell())
+        sm.write_uint32(rec, 0)
+        compressed = st.compressor(chunk.bio.getvalue())
+        sm.write_string(rec, st.compression)
+        sm.write_uint64(rec, len(compressed))
+        rec.write(compressed)
+        chunk_start = st.bio.tell()
+        sm.write_record(st.bio, 0x06, rec)
+        chunk_end = st.bio.tell()
+        offsets = []
+        for cid, msgs in chunk.msgs.items():
+            offsets.append((cid, st.bio.tell()))
+            rec = BytesIO()
+            sm.write_uint16(rec, cid)
+            sm.write_uint32(rec, len(msgs) * 16)
+            rec.write(np.asarray(msgs, dtype='<u8').tobytes())
+            sm.write_record(st.bio, 0x07, rec)
+        rec = BytesIO()
+        sm.write_uint64(rec, chunk.message_start_time)
+        sm.write_uint64(rec, chunk.message_end_time)
+        sm.write_uint64(rec, chunk_start)
+        sm.write_uint64(rec, chunk_end - chunk_start)
+        sm.write_uint32(rec, len(offsets) * 10)
+        for cid, offset in offsets:
+            sm.write_uint16(rec, cid)
+            sm.write_uint64(rec, offset)
+        sm.write_uint64(rec, st.bio.tell() - chunk_end)
+        sm.write_string(rec, st.compression)
+        sm.write_uint64(rec, len(compressed))
+        sm.write_uint64(rec, chunk.bio.tell())
+        st.chunks.append(rec)
+        st.chunk = type(chunk)(2 ** 63 - 1, 0, BytesIO(), defaultdict(list))
+
+    @classmethod
+    def attach(cls, writer) -> Optional['BulkMcap']:
+        """Return a bulk writer for ``writer``, or None if unsupported."""
+        storage = getattr(writer, 'storage', None)
+        chunk = getattr(storage, 'chunk', None)
+        from rosbags.rosbag2 import storage_mcap as sm
+        helpers = all(hasattr(sm, f) for f in (
+            'write_uint16', 'write_uint32', 'write_uint64', 'write_string',
+            'write_record'))
+        needed = (helpers and hasattr(storage, 'close_chunk')
+                  and hasattr(storage, 'compressor')
+                  and hasattr(storage, 'compression')
+                  and hasattr(storage, 'chunks')
+                  and hasattr(storage, 'bio')
+                  and hasattr(storage, 'channel_stats')
+                  and hasattr(storage, 'message_start_time')
+                  and hasattr(chunk, 'bio') and hasattr(chunk, 'msgs')
+                  and hasattr(chunk, 'message_start_time')
+                  and hasattr(writer, 'counts')
+                  and hasattr(writer, 'min_timestamp')
+                  and type(storage).__name__ == 'McapWriter')
+        return cls(writer) if needed else None
+
+    def write(self, connection, payloads) -> None:
+        """Write serialized Imu messages, log time = their header stamp."""
+        size, n = len(payloads[0]), len(payloads)
+        joined = b''.join(payloads)
+        # one frame_id per stream: every message has the template's size
+        if len(joined) != n * size:
+            for p in payloads:
+                self.writer.write(connection, imu_stamp(p), p)
+            return
+        body = np.frombuffer(joined, np.uint8).reshape(n, size)
+        # header.stamp: sec, nanosec after the 4-byte CDR encapsulation
+        stamp = body[:, 4:12].copy().view('<u4')
+        times = stamp[:, 0].astype(np.int64) * 10 ** 9 + stamp[:, 1]
+        rec_size = self.HEADER + size
+        dtype = np.dtype({'names': ['op', 'length', 'channel', 'sequence',
+                                    'log_time', 'publish_time'],
+                          'formats': ['u1', '<u8', '<u2', '<u4', '<u8',
+                                      '<u8'],
+                          'offsets': [0, 1, 9, 11, 15, 23],
+                          'itemsize': rec_size})
+        raw = np.empty((n, rec_size), np.uint8)
+        rec = raw.view(dtype).reshape(n)
+        rec['op'] = 0x05
+        rec['length'] = rec_size - 9
+        rec['channel'] = connection.id
+        rec['sequence'] = 0  # rosbags writes 0 too
+        rec['log_time'] = times
+        rec['publish_time'] = times
+        raw[:, self.HEADER:] = body
+        st = self.storage
+        chunk = st.chunk
+        base = chunk.bio.tell()
+        chunk.bio.write(raw.tobytes())
+        first, last = int(times.min()), int(times.max())
+        chunk.msgs[connection.id].extend(
+            zip(times.tolist(), range(base, base + n * rec_size, rec_size)))
+        chunk.message_start_time = min(first, chunk.message_start_time)
+        chunk.message_end_time = max(last, chunk.message_end_time)
+        st.message_start_time = min(first, st.message_start_time)
+        st.message_end_time = max(last, st.message_end_time)
+        st.channel_stats[connection.id] += n
+        w = self.writer
+        w.counts[connection.id] += n
+        w.min_timestamp = min(first, w.min_timestamp)
+        w.max_timestamp = max(last, w.max_timestamp)
+        if chunk.bio.tell() > 2 ** 20:
+            st.close_chunk()

@@ -1,0 +1,85 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Every private-API fast path is taken (spindle_sim_ros.private_api).
+
+Each adapter falls back to a public (slower, or less helpful) path when
+rclpy or rosbags no longer have the internal it uses; these tests fail
+when that happens, so an upgrade cannot drop a fast path silently.
+"""
+
+import rclpy
+from rclpy.parameter import Parameter
+from spindle_sim_ros import private_api
+from spindle_sim_ros.model import SpindleConfig
+from std_msgs.msg import String
+
+
+def _context():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    return context
+
+
+def test_parameter_overrides_are_rclpys_own():
+    context = _context()
+    try:
+        node = rclpy.create_node('overrides_probe', context=context,
+                                 parameter_overrides=[
+                                     Parameter('motor.supply_frequency',
+                                               value=45)])
+        overrides = private_api.parameter_overrides(node)
+        assert overrides is not None, 'rclpy has no _parameter_overrides'
+        assert overrides['motor.supply_frequency'].value == 45
+        # the dict is the node's: a replaced entry is what declare takes
+        overrides['motor.supply_frequency'] = Parameter(
+            'motor.supply_frequency', value=45.0)
+        assert node.declare_parameter('motor.supply_frequency', 50.0
+                                      ).value == 45.0
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+
+
+def test_raw_publish_reaches_a_subscriber():
+    from rclpy.serialization import serialize_message
+    context = _context()
+    try:
+        node = rclpy.create_node('raw_probe', context=context)
+        pub = node.create_publisher(String, 'raw_probe_topic', 10)
+        publish = private_api.raw_publisher(pub)
+        assert publish is not None, 'rclpy has no publish_raw handle'
+        got = []
+        node.create_subscription(String, 'raw_probe_topic', got.append, 10)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        import time
+        end = time.monotonic() + 10.0
+        while not got and time.monotonic() < end:
+            if pub.get_subscription_count():
+                publish(serialize_message(String(data='raw')))
+            executor.spin_once(timeout_sec=0.05)
+        assert got and got[0].data == 'raw'
+        executor.shutdown()
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+
+
+def test_bulk_mcap_attaches_to_rosbags_writer(tmp_path):
+    from spindle_sim_ros.recording import BagRecorder
+    with BagRecorder(str(tmp_path / 'bag'), SpindleConfig()) as rec:
+        assert isinstance(rec._bulk, private_api.BulkMcap), \
+            'rosbags writer internals changed: BulkMcap fell back'

@@ -1,0 +1,115 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Run-state classifier and the diagnostics record, without DDS."""
+
+import ast
+import os
+
+import numpy as np
+import pytest
+from spindle_sim_ros.model import Block, Commands, SpindleModel
+from spindle_sim_ros.model.kernel import CHANNELS
+from spindle_sim_ros.telemetry import ERROR, OK, RunState, Telemetry, WARN
+
+RATE = 25600.0
+
+
+def block(start, speeds):
+    data = np.zeros((len(speeds), len(CHANNELS)))
+    data[:, CHANNELS.index('motor_speed')] = speeds
+    return Block(start, RATE, data)
+
+
+def record():
+    return Telemetry(rate_hz=RATE, imu_rate_hz=1600.0, gear_teeth=20,
+                     real_time_factor=1.0, max_lag_s=10.0)
+
+
+def test_run_states():
+    model = SpindleModel()
+    rs = RunState()
+    on, off = Commands(motor_on=True), Commands(motor_on=False)
+    assert rs.update(block(0, np.zeros(1024)), off, model) == 'stopped'
+    assert rs.update(block(1024, np.linspace(0, 10, 1024)), on, model) \
+        == 'run-up'
+    assert rs.update(block(2048, np.linspace(10, 50, 1024)), on, model) \
+        == 'run-up'
+    # mean change 1e-3 rad/s per block: 0.025 rad/s^2, well below 1 %/s
+    assert rs.update(block(3072, np.full(1024, 150.0)), on, model) \
+        == 'run-up'
+    assert rs.update(block(4096, np.full(1024, 150.001)), on, model) \
+        == 'steady'
+    assert rs.update(block(5120, np.full(1024, 100.0)), off, model) \
+        == 'coast-down'
+    rs.reset()
+    assert rs.update(block(6144, np.full(1024, 150.0)), on, model) \
+        == 'run-up'  # no previous block after a reset
+
+
+def test_levels_worst_first():
+    t = record()
+    since = t.counts()
+    assert t.level(since) == (OK, 'stopped')
+    t.rejected_commands += 3
+    assert t.level(since) == (WARN, 'stopped; 3 commands rejected')
+    t.lag_s, t.late_limit = 0.5, 0.04
+    level, message = t.level(since)
+    assert level == WARN and '0.50 s behind the wall clock' in message
+    t.resyncs, t.last_resync_lag_s, t.last_resync_sample = 1, 12.0, 512
+    level, message = t.level(since)
+    assert level == ERROR and 'resynchronised' in message and '512' in message
+    t.tick_errors, t.last_error = 1, 'boom'
+    assert t.level(since) == (ERROR, 'tick failed, going on: boom')
+    t.numerical_errors = 1
+    assert t.level(since)[1].startswith('model diverged')
+    t.duplicate_nodes = 1
+    level, message = t.level(since)
+    assert level == ERROR and '2 nodes named /spindle_sim' in message
+    # only what grew since the last status counts
+    t.duplicate_nodes, t.lag_s = 0, 0.0
+    assert t.level(t.counts()) == (OK, 'stopped')
+
+
+def test_on_schedule_is_ok_at_any_pace():
+    # issue 12.9: the WARN comes from the lag against the schedule, not
+    # from the achieved pace of one diagnostics period (0 while a 4 s
+    # block is under way at real_time_factor 0.01)
+    t = record()
+    t.real_time_factor, t.achieved_real_time_factor = 0.01, 0.0
+    assert t.level(t.counts())[0] == OK
+
+
+def test_values_have_the_same_keys_every_time():
+    t = record()
+    keys = list(t.values())
+    t.take_block(block(0, np.full(64, 100.0)), 'run-up')
+    t.commands = Commands(load_torque=2.0)
+    assert list(t.values()) == keys
+    assert t.values()['samples'] == 64
+    assert t.values()['motor_speed_rpm'] == pytest.approx(
+        100.0 * 60 / (2 * np.pi), rel=1e-12)
+    for key in ('lag_s', 'max_lag_s', 'resyncs', 'last_resync_sample',
+                'last_resync_lag_s', 'rejected_parameters',
+                'real_time_factor', 'achieved_real_time_factor'):
+        assert key in keys
+
+
+def test_recording_does_not_import_the_node():
+    here = os.path.dirname(os.path.abspath(__file__))
+    path = os.path.join(here, '..', 'spindle_sim_ros', 'recording.py')
+    tree = ast.parse(open(path, encoding='utf-8').read())
+    modules = {n.module for n in ast.walk(tree)
+               if isinstance(n, ast.ImportFrom)}
+    assert 'node' not in modules and 'spindle_sim_ros.node' not in modules
