@@ -33,6 +33,10 @@ import importlib
 import math
 from typing import Dict, Optional, Tuple
 
+from .indicators import DESCRIPTIONS as INDICATOR_DESCRIPTIONS
+from .indicators import NAMES as INDICATOR_NAMES
+from .indicators import UNITS as INDICATOR_UNITS
+
 #: accelerometer names, in the order of the vibration fields; the model's
 #: channels of each are ``<name>_ax`` and ``<name>_ay``
 SENSOR_NAMES: Tuple[str, ...] = ('rb1', 'rb2')
@@ -111,6 +115,34 @@ def _imu_topics() -> Tuple[Endpoint, ...]:
         depth='imu', frame=s, rate='imu_rate_hz') for s in SENSOR_NAMES)
 
 
+def indicator_topic(sensor: str, name: str) -> str:
+    """Return the relative topic of one indicator of one sensor."""
+    return f'indicators/{sensor}/{name}'
+
+
+#: the shaft and mesh frequencies of the dashboard topics
+FREQUENCIES_TOPIC = 'indicators/frequencies'
+
+
+def _indicator_topics() -> Tuple[Endpoint, ...]:
+    # one Vector3Stamped per indicator and sensor: x/y the sensor's radial
+    # axes (as accel/<sensor>), z (along the shaft, not measured) 0; every
+    # field is a number a plot panel takes by path
+    rows = tuple(Endpoint(
+        indicator_topic(s, name), 'geometry_msgs/msg/Vector3Stamped',
+        f'{INDICATOR_DESCRIPTIONS[name]} of accelerometer {s} over the '
+        f'block ({INDICATOR_UNITS[name]}): vector.x, vector.y the radial '
+        'axes, vector.z 0 (not measured); stamped as the vibration block',
+        frame=s, rate='one per block')
+        for s in SENSOR_NAMES for name in INDICATOR_NAMES)
+    return rows + (Endpoint(
+        FREQUENCIES_TOPIC, 'geometry_msgs/msg/Vector3Stamped',
+        'at the block-mean motor speed (Hz): vector.x pinion (motor) shaft, '
+        'vector.y wheel (spindle) shaft, vector.z gear mesh frequency; '
+        'stamped as the vibration block', frame='spindle',
+        rate='one per block'),)
+
+
 #: published topics, in the order the node creates them
 TOPICS: Tuple[Endpoint, ...] = (
     Endpoint('vibration', 'sensor_msgs/msg/PointCloud2',
@@ -129,7 +161,7 @@ TOPICS: Tuple[Endpoint, ...] = (
     Endpoint('mesh_force', 'geometry_msgs/msg/WrenchStamped',
              'block-mean dynamic mesh force along the line of action (N, '
              'force.x)', frame='mesh_line_of_action', rate='one per block'),
-) + _imu_topics() + (
+) + _imu_topics() + _indicator_topics() + (
     Endpoint('diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
              'run state, simulated time, real-time factor, lag, overruns, '
              'rejected commands and parameters, numerical errors',
@@ -243,6 +275,11 @@ def topic(name: str) -> Endpoint:
         if row.name == name:
             return row
     raise KeyError(name)
+
+
+def indicator_topics() -> Tuple[Endpoint, ...]:
+    """Return the rows of the dashboard (condition indicator) topics."""
+    return tuple(t for t in TOPICS if t.name.startswith('indicators/'))
 
 
 def topics(publish_clock: bool = False) -> Tuple[Endpoint, ...]:

@@ -44,6 +44,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, \
 from . import interface, messages
 from .commands import CommandInput, RateLimitedLog
 from .fault_topics import current_labels, label_array, LabelTracker
+from .indicator_topics import IndicatorEncoder
 from .model import Commands, NumericalError, ParameterError, SpindleModel
 from .pacing import Pacer, RESYNC, WAIT
 from .private_api import raw_publisher
@@ -98,6 +99,8 @@ class SpindleSimNode(Node):
         rate = self.config.sensor.daq_rate_hz
         self.encoder = messages.BlockEncoder(self.config,
                                              self.params.frame_prefix)
+        self.indicators = IndicatorEncoder(self.config,
+                                           self.params.frame_prefix)
         self.scenario = scenario_runner(self.params.scenario, self.config)
         if self.scenario is not None:
             # the scenario's events drive the run from t = 0, as in batch
@@ -293,6 +296,8 @@ class SpindleSimNode(Node):
             # the model's config: runtime accel.* changes (parameter sets,
             # scenario events) reach the sensor stage from this block
             msgs = self.encoder.encode(block, self.model.config)
+            msgs.update(self.indicators.encode(msgs['vibration'], block,
+                                               self.model.config))
         except Exception as err:  # noqa: B902 - restore, report, go on
             self._restore(saved)
             self.encoder.reset()

@@ -125,6 +125,8 @@ class BagRecorder:
         self.config = config
         self.rate = config.sensor.daq_rate_hz
         self.encoder = messages.BlockEncoder(config, frame_prefix)
+        from .indicator_topics import IndicatorEncoder
+        self.indicators = IndicatorEncoder(config, frame_prefix)
         self.hardware_id = hardware_id
         self.namespace = namespace
         self.run_state = RunState()
@@ -225,6 +227,8 @@ class BagRecorder:
         # the configuration in force: the encoder's sensor stage (readings
         # on vibration and accel/<sensor>, tacho) follows accel.* changes
         msgs = self.encoder.encode(block, model.config)
+        msgs.update(self.indicators.encode(msgs['vibration'], block,
+                                           model.config))
         ns = self._messages.sample_times_ns
         t0 = int(ns(block.start_index, self.rate)[0])
         for topic, msg in msgs.items():
