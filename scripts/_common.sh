@@ -80,8 +80,18 @@ export VIRTUAL_ENV="$VENV"
 export PATH="$VENV/bin:$PATH"
 export PYTHONPATH="$SPINDLE_ROOT${PYTHONPATH:+:$PYTHONPATH}"
 
-# ROS 2 network rule: discovery on loopback only, and a per-run domain id
-# (1..100, from the process id) unless the caller chose one.
+# ROS 2 network rule: discovery on loopback only. The domain id is each
+# script's choice: scripts/run keeps the user's (default 0, ROS's own, so a
+# second terminal sees the node), scripts/test a private one
+# (_spindle_private_domain).
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 unset ROS_STATIC_PEERS
-export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((1 + $$ % 100))}"
+
+# Export a per-run domain id (1..100, from the process id) unless the
+# caller chose one other than 0: domain 0 is where a user's nodes run
+# (scripts/run's default), and tests must not see them.
+_spindle_private_domain() {
+    if [ -z "${ROS_DOMAIN_ID:-}" ] || [ "${ROS_DOMAIN_ID}" = 0 ]; then
+        export ROS_DOMAIN_ID="$((1 + $$ % 100))"
+    fi
+}

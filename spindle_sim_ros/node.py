@@ -41,7 +41,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, \
     ReliabilityPolicy
 
-from . import interface, messages
+from . import interface, messages, network
 from .commands import CommandInput, RateLimitedLog
 from .fault_topics import current_labels, label_array, LabelTracker
 from .indicator_topics import IndicatorEncoder
@@ -135,6 +135,7 @@ class SpindleSimNode(Node):
                  f'samples/block, Imu {self.config.sensor.imu_rate_hz:g} Hz,'
                  f' real-time factor {self.params.real_time_factor:g}, motor '
                  f'{"on" if self.commands.motor_on else "off (call start)"}')
+        log.info(network.discovery_line())
 
     # -- wiring --------------------------------------------------------------
 

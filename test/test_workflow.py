@@ -77,21 +77,22 @@ def test_this_run_is_pinned_to_loopback_and_a_domain():
 @pytest.mark.skipif(
     not os.path.isfile(os.path.join(ROOT, '.venv', '.requirements.stamp')),
     reason='.venv was not made by scripts/ (sourcing would install it)')
-@pytest.mark.parametrize('preset', [None, '7'])
+@pytest.mark.parametrize('preset', [None, '0', '7'])
 def test_scripts_environment(preset):
     env = {k: v for k, v in os.environ.items()
            if k not in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
     env['ROS_STATIC_PEERS'] = '192.0.2.1'
     if preset is not None:
         env['ROS_DOMAIN_ID'] = preset
-    script = ('source scripts/_common.sh && echo "$ROS_DOMAIN_ID" '
+    script = ('source scripts/_common.sh && _spindle_private_domain && '
+              'echo "$ROS_DOMAIN_ID" '
               '"$ROS_AUTOMATIC_DISCOVERY_RANGE" "${ROS_STATIC_PEERS-unset}" '
               '"$SPINDLE_PYTHON"')
     out = subprocess.run(['bash', '-c', script], cwd=ROOT, env=env,
                          capture_output=True, text=True, timeout=600,
                          check=True).stdout.split()
     domain, discovery, peers, python = out
-    if preset is None:
+    if preset in (None, '0'):  # never ROS's default domain
         assert 1 <= int(domain) <= 100
     else:
         assert domain == preset
