@@ -26,8 +26,9 @@ offline bag writer share:
   ``characteristic_frequency_hz`` and ``<name>_hz`` for every related
   frequency. An empty array means a healthy spindle.
 - :class:`LabelTracker` decides when to republish: when the set of
-  faults, a text value, or a number by more than 0.1 % changes (the
-  frequencies follow the speed, which ripples slightly in steady state).
+  faults, a text value, or a number by more than 1 % changes (the
+  frequencies follow the shaft frequency); :func:`label_speed` is the
+  speed they are evaluated at, once per block.
 - :class:`SensorStage` applies :mod:`spindle_sim_ros.model.sensors` to a
   block: the accelerometer channels of the returned block are the
   readings (``vibration`` and ``accel/<sensor>`` are encoded from it),
@@ -49,14 +50,59 @@ from .model.faults import active_faults
 from .model.kernel import CHANNELS
 from .model.sensors import SensorArray
 
-#: relative change of a label's number that triggers a republication
-LABEL_TOLERANCE = 1e-3
+#: relative change of a label's number that triggers a republication: the
+#: characteristic frequencies scale with the shaft frequency, so a label is
+#: republished when the shaft frequency moves by more than 1 % (and at most
+#: once per block: the node and the bag writer evaluate it once per block)
+LABEL_TOLERANCE = 1e-2
 
 #: the ``vibration`` cloud with the tachometer
 VIBRATION_LAYOUT = CloudLayout([('t', np.float64)]
                                + [(f'{s}_{axis}', np.float32)
                                   for s in SENSORS for axis in 'xy']
                                + [('tacho', np.float32)])
+
+
+_END_WEIGHTS: Dict[int, np.ndarray] = {}
+
+
+def label_speed(motor_speed: np.ndarray) -> float:
+    """
+    Return the motor speed at a block's last sample, without the ripple.
+
+    The value of the least-squares parabola through the block's motor
+    speed, at the last sample. The instantaneous speed ripples by about
+    1.4 % peak to peak at the mesh frequency in steady state (a 1 % rule on
+    it would republish the labels every few blocks), while the block mean
+    lags a run-up by half a block (17-49 % during the first 0.12 s from
+    rest at the defaults). The fit follows the run-up within 0.5 % and
+    varies by 0.05 % from block to block in steady state.
+
+    Parameters
+    ----------
+    motor_speed : ndarray
+        Motor speed at every sample of the block, rad/s.
+
+    Returns
+    -------
+    float
+        rad/s; the last value for blocks of fewer than 3 samples.
+
+    """
+    speed = np.asarray(motor_speed, dtype=np.float64)
+    n = len(speed)
+    if n < 3:
+        return float(speed[-1]) if n else 0.0
+    weights = _END_WEIGHTS.get(n)
+    if weights is None:
+        # the fit's value at the end is a fixed linear combination of the
+        # samples: the last row of the hat matrix V (V^T V)^-1 V^T
+        x = np.linspace(-1.0, 1.0, n)
+        v = np.vander(x, 3)
+        weights = v[-1] @ np.linalg.pinv(v)
+        _END_WEIGHTS[n] = weights
+    value = float(weights @ speed)
+    return value if math.isfinite(value) else 0.0
 
 
 def label_values(label: Dict[str, object]) -> Dict[str, object]:

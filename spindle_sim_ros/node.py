@@ -35,7 +35,6 @@ error is counted (``tick_errors``), logged and reported as ERROR, and the
 block is tried again on the next tick.
 """
 
-import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, \
@@ -43,7 +42,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, \
 
 from . import interface, messages, network
 from .commands import CommandInput, RateLimitedLog
-from .fault_topics import current_labels, label_array, LabelTracker
+from .fault_topics import current_labels, label_array, label_speed, \
+    LabelTracker
 from .indicator_topics import IndicatorEncoder
 from .model import Commands, NumericalError, ParameterError, SpindleModel
 from .pacing import Pacer, RESYNC, WAIT
@@ -329,9 +329,9 @@ class SpindleSimNode(Node):
                 self.pubs[topic].publish(msg)
         self.telemetry.take_block(block, self.run_state.update(
             block, self.commands, self.model))
-        # the block-mean speed: label frequencies follow the speed, not its
-        # mesh-frequency ripple (which would republish every block)
-        self._publish_labels(last, float(np.mean(block['motor_speed'])))
+        # the speed at the last sample without its mesh ripple: label
+        # frequencies follow a run-up without lag (fault_topics.label_speed)
+        self._publish_labels(last, label_speed(block['motor_speed']))
 
     def _publish_labels(self, index: int, motor_speed: float) -> None:
         # fault_labels: at t = 0, then whenever the active faults change

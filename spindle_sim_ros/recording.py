@@ -33,8 +33,9 @@ run's, the pacing counters 0), ``/clock`` once per block when
 ``publish_clock`` is set.
 ``fault_labels`` (transient-local, as the node's) holds the labels of
 :mod:`spindle_sim_ros.fault_topics` at t = 0 and then whenever they change
-(evaluated at each block's last sample with the block-mean motor speed
-and the model configuration in force, so a scenario's fault events show
+(evaluated at each block's last sample with its motor speed,
+:func:`~spindle_sim_ros.fault_topics.label_speed`, and the model
+configuration in force, so a scenario's fault events show
 up).
 
 :func:`read_truth` reads the ``truth`` topic of a bag back into numpy
@@ -176,8 +177,10 @@ class BagRecorder:
                         'truth': _CloudCdr(serialize_message)}
         # fault labels: at t = 0, then whenever they change (fault_topics'
         # tracker), evaluated at each block's last sample
-        from .fault_topics import current_labels, label_array, LabelTracker
+        from .fault_topics import current_labels, label_array, \
+            label_speed, LabelTracker
         self._current_labels, self._label_array = current_labels, label_array
+        self._label_speed = label_speed
         self._labels = LabelTracker()
         self._write_labels(0, config, 0.0)
 
@@ -258,10 +261,10 @@ class BagRecorder:
             from rosgraph_msgs.msg import Clock
             self._write('/clock', int(ns(last, self.rate)[0]), Clock(
                 clock=self._messages.index_to_time(last, self.rate)))
-        # the block-mean speed: the label frequencies follow the speed,
-        # not its mesh-frequency ripple (which would republish every block)
+        # the speed at the last sample without its mesh ripple
+        # (fault_topics.label_speed), as the node
         self._write_labels(end - 1, model.config,
-                           float(np.mean(block['motor_speed'])))
+                           self._label_speed(block['motor_speed']))
         while self._next_diag < end:
             self._write_diagnostics(end)
             self._next_diag += int(round(self.rate))
