@@ -65,6 +65,13 @@ def _median_us(fn, repeat=2000):
     return 1e6 * statistics.median(times)
 
 
+def _decode(vibration, fields):
+    from spindle_sim_ros.messages import decode_cloud
+    import numpy as np
+    points = decode_cloud(vibration)
+    return np.stack([points[f] for f in fields]).T
+
+
 def bench_indicators(blocks=20):
     """Return the per-block cost of the indicators, microseconds."""
     from spindle_sim_ros.indicator_topics import IndicatorEncoder
@@ -82,11 +89,10 @@ def bench_indicators(blocks=20):
     ind = IndicatorEncoder(config)
     fields = ind.fields
     import numpy as np
-    accel = np.column_stack([decode_cloud(vibration)[f] for f in fields])
+    accel = np.stack([decode_cloud(vibration)[f] for f in fields]).T
     rate = config.sensor.daq_rate_hz / 1024
     out = {
-        'decode_us': _median_us(lambda: np.column_stack(
-            [decode_cloud(vibration)[f] for f in fields])),
+        'decode_us': _median_us(lambda: _decode(vibration, fields)),
         'compute_us': _median_us(lambda: ind.stream.process(accel)),
         'encode_us': _median_us(lambda: ind.encode(vibration, block,
                                                    config)),
