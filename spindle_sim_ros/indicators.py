@@ -76,7 +76,7 @@ NAMES: Tuple[str, ...] = ('accel_rms', 'accel_peak', 'crest_factor',
 #: what each indicator is
 DESCRIPTIONS: Dict[str, str] = {
     'accel_rms': 'acceleration RMS about the block mean',
-    'accel_peak': 'acceleration peak |a - mean|',
+    'accel_peak': 'acceleration peak, largest abs(a - mean)',
     'crest_factor': 'crest factor accel_peak / accel_rms (0 without '
                     'vibration)',
     'kurtosis': 'kurtosis m4 / m2^2 (3 for Gaussian noise; 0 without '

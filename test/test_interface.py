@@ -66,3 +66,10 @@ def test_markdown_lists_every_endpoint():
     for row in interface.TOPICS + interface.SUBSCRIPTIONS + \
             interface.SERVICES:
         assert f'`{row.name}`' in text
+
+
+def test_markdown_cells_have_no_stray_pipes():
+    # a '|' inside a description would split its table row
+    for line in interface.markdown_tables().splitlines():
+        if line.startswith('| `'):
+            assert line.count('|') in (4, 5, 7), line
