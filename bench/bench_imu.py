@@ -37,7 +37,7 @@ Usage::
 
     python bench/bench_imu.py [--json] [--window 20] [--source DIR]
 
-DDS stays on loopback in a domain of its own (bench_node.environment).
+DDS stays on loopback in a domain of its own (harness.ros_environment).
 """
 
 import argparse
@@ -52,7 +52,10 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 sys.path.insert(0, ROOT)
 
+import bench_live  # noqa: E402
 import bench_node  # noqa: E402
+from spindle_sim_ros.harness import pin_this_process  # noqa: E402
+from spindle_sim_ros.harness import ros_environment  # noqa: E402
 
 SENSORS = ('rb1', 'rb2')
 IMU_RATE = 1600.0
@@ -91,9 +94,7 @@ def measure(env, source, depth, warmup, window):
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, \
         ReliabilityPolicy
     from sensor_msgs.msg import Imu
-    env = dict(env)
-    env['PYTHONPATH'] = source + os.pathsep + env.get('PYTHONPATH', '')
-    node_proc = bench_node.start_node(env)
+    node_proc = bench_live.start_node(env, source)
     context = rclpy.Context()
     rclpy.init(context=context)
     sub = rclpy.create_node('bench_imu', context=context)
@@ -146,7 +147,8 @@ def main(argv=None):
     parser.add_argument('--source', default=ROOT,
                         help='source tree of the node (default: this one)')
     args = parser.parse_args(argv)
-    env = bench_node.environment()
+    env = ros_environment()
+    pin_this_process(env)
     result = {'source': os.path.abspath(args.source), 'depth': args.depth,
               'window_s': args.window,
               'streams': measure(env, os.path.abspath(args.source),

@@ -25,7 +25,7 @@ Benchmark of the live node's dashboard topics (issue 14).
    25 blocks/s.
 2. ``node_cpu``: CPU of one node at the defaults in real time, fraction of
    one core (``/proc/<pid>/stat``), with a subscriber process taking
-   vibration, truth and both Imu streams (bench_node's), over ``--window``
+   every data stream (``harness.sink``, as bench_node), over ``--window``
    seconds after a warm-up, ``--repeat`` times. ``--source DIR`` runs the
    node of another source tree (e.g. an export of ``main``), so before
    and after are measured the same way, alternately.
@@ -35,14 +35,13 @@ Usage::
     python bench/bench_live.py [--json] [--window 20] [--repeat 3]
         [--source DIR ...]
 
-DDS stays on loopback in a domain of its own (bench_node.environment).
+DDS stays on loopback in a domain of its own (harness.ros_environment).
 """
 
 import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 import time
 
@@ -52,6 +51,8 @@ sys.path.insert(0, HERE)
 sys.path.insert(0, ROOT)
 
 import bench_node  # noqa: E402
+from spindle_sim_ros.harness import NodeProcess, pin_this_process  # noqa
+from spindle_sim_ros.harness import ros_environment  # noqa: E402
 
 
 def _median_us(fn, repeat=2000):
@@ -134,20 +135,26 @@ def bench_publish():
 
 def node_cpu(env, source, warmup, window):
     """Return the CPU of one real-time node of ``source``, cores."""
-    env = dict(env)
-    env['PYTHONPATH'] = source + os.pathsep + env.get('PYTHONPATH', '')
-    node = bench_node.start_node(env)
-    sub = subprocess.Popen([sys.executable, '-c', bench_node.SUBSCRIBER],
-                           env=env, stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL)
+    node = start_node(env, source)
+    # a subscriber process taking every data stream (bench_node's)
+    sink = NodeProcess(env=env, module='spindle_sim_ros.harness.sink')
     try:
         time.sleep(warmup)
-        c0, t0 = bench_node.cpu_seconds(node.pid), time.monotonic()
+        c0, t0 = node.cpu_seconds(), time.monotonic()
         time.sleep(window)
-        c1, t1 = bench_node.cpu_seconds(node.pid), time.monotonic()
+        c1, t1 = node.cpu_seconds(), time.monotonic()
         return (c1 - c0) / (t1 - t0)
     finally:
-        bench_node.stop([node, sub])
+        bench_node.stop([node, sink])
+
+
+def start_node(env, source):
+    """Start the node of the source tree ``source`` at the defaults."""
+    env = dict(env)
+    env['PYTHONPATH'] = source + os.pathsep + env.get('PYTHONPATH', '')
+    # exe given: NodeProcess does not put this tree first on the path
+    return NodeProcess(['-p', 'status_period:=0.0'], env, exe=sys.executable,
+                       args=['-m', 'spindle_sim_ros.node'])
 
 
 def main(argv=None):
@@ -169,7 +176,8 @@ def main(argv=None):
     result = {'indicators': bench_indicators(),
               'publish_indicators_us': bench_publish()}
     if not args.skip_cpu:
-        env = bench_node.environment()
+        env = ros_environment()
+        pin_this_process(env)
         sources = [ROOT] + [os.path.abspath(s) for s in args.source]
         runs = {s: [] for s in sources}
         for _ in range(args.repeat):  # alternate: the load drifts
