@@ -18,7 +18,7 @@ The detection format of a condition monitor, and reading labels back.
 A monitor reports what it finds on the topic ``detections``
 (``interface.MONITOR_TOPICS``), a diagnostic_msgs/DiagnosticArray, with
 one status per detection, in the vocabulary of ``fault_labels``
-(:mod:`spindle_sim_ros.fault_topics`):
+(:mod:`spindle_sim_ros.fault_labels`):
 
 =============================== ===========================================
 key                             value

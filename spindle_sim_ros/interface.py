@@ -25,7 +25,8 @@ subscribe to them, and ``doc/interface.md`` is generated from them
 
 This module does not import rclpy: the rows hold type *names*
 (``'sensor_msgs/msg/Imu'``); :func:`message_class` imports the class when
-a caller needs it.
+a caller needs it. The accelerometer names are the model's
+(:data:`spindle_sim_ros.model.sensors.SENSOR_NAMES`, re-exported here).
 """
 
 from dataclasses import dataclass
@@ -36,10 +37,7 @@ from typing import Dict, Optional, Tuple
 from .indicators import DESCRIPTIONS as INDICATOR_DESCRIPTIONS
 from .indicators import NAMES as INDICATOR_NAMES
 from .indicators import UNITS as INDICATOR_UNITS
-
-#: accelerometer names, in the order of the vibration fields; the model's
-#: channels of each are ``<name>_ax`` and ``<name>_ay``
-SENSOR_NAMES: Tuple[str, ...] = ('rb1', 'rb2')
+from .model.sensors import SENSOR_NAMES
 
 #: simulated seconds of data each reliable data writer keeps: how far a
 #: subscriber may lag (a busy machine, a catch-up burst) without losing

@@ -31,12 +31,15 @@ Conventions:
   messages are CDR-serialized in one numpy operation per block and
   published as bytes; :class:`ImuEncoder` checks its layout against
   rclpy's own serializer once and falls back to message objects if the
-  two ever differ.
+  two ever differ. :class:`ImuSamples` says which of the two it holds.
+- :meth:`BlockEncoder.encode` returns an :class:`EncodedBlock`: the
+  per-block messages by topic and the per-sample Imu messages by sensor.
 """
 
 import array
+from dataclasses import dataclass
 from fractions import Fraction
-from typing import Dict, List, Optional, Sequence, Tuple, Union
+from typing import Dict, Optional, Sequence, Tuple, Union
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -48,23 +51,22 @@ from std_msgs.msg import Header
 from .model import Block, SpindleConfig
 from .model.daq import Decimator
 from .model.kernel import CHANNELS
-
-#: accelerometers: name -> model channels of its x and y axes (m/s^2)
-SENSORS: Dict[str, Tuple[str, str]] = {
-    'rb1': ('rb1_ax', 'rb1_ay'),
-    'rb2': ('rb2_ax', 'rb2_ay'),
-}
+from .model.sensors import SENSOR_NAMES, SensorStage
+from .pointcloud import pointfield_datatype
 
 #: truth channels stored as float64: the angles grow without bound, and
 #: float32 would lose 0.03 rad after an hour at 1440 rpm
 TRUTH_FLOAT64 = ('t', 'motor_angle', 'spindle_angle')
 
-_POINTFIELD_TYPES = {
-    np.dtype('<f4'): PointField.FLOAT32,
-    np.dtype('<f8'): PointField.FLOAT64,
-    np.dtype('<i4'): PointField.INT32,
-    np.dtype('<u1'): PointField.UINT8,
-}
+#: the ``vibration`` cloud, the one definition of its layout: ``t``
+#: (float64, s since the stamp), ``<sensor>_x``, ``<sensor>_y`` of every
+#: accelerometer (float32, m/s^2, the readings) and ``tacho`` (float32, 1
+#: while the once-per-revolution pulse is high)
+VIBRATION_FIELDS: Tuple[Tuple[str, type], ...] = (
+    (('t', np.float64),)
+    + tuple((f'{s}_{axis}', np.float32) for s in SENSOR_NAMES
+            for axis in 'xy')
+    + (('tacho', np.float32),))
 
 Message = Union[object, bytes]
 
@@ -129,8 +131,8 @@ class CloudLayout:
                                for name, dt in fields])
         self.fields = [PointField(name=name,
                                   offset=self.dtype.fields[name][1],
-                                  datatype=_POINTFIELD_TYPES[
-                                      self.dtype.fields[name][0]],
+                                  datatype=pointfield_datatype(
+                                      self.dtype.fields[name][0]),
                                   count=1) for name in self.dtype.names]
 
     def message(self, header: Header, data: bytes, n: int) -> PointCloud2:
@@ -176,24 +178,6 @@ def encode_cloud(header: Header, columns: Sequence[Tuple[str, np.ndarray]]
     layout = CloudLayout([(name, np.asarray(col).dtype)
                           for name, col in columns])
     return layout.pack(header, [col for _, col in columns])
-
-
-_NUMPY_TYPES = {PointField.INT8: 'i1', PointField.UINT8: 'u1',
-                PointField.INT16: 'i2', PointField.UINT16: 'u2',
-                PointField.INT32: 'i4', PointField.UINT32: 'u4',
-                PointField.FLOAT32: 'f4', PointField.FLOAT64: 'f8'}
-
-
-def decode_cloud(msg: PointCloud2) -> np.ndarray:
-    """Return a PointCloud2's points as a numpy structured array."""
-    order = '>' if msg.is_bigendian else '<'
-    dtype = np.dtype({'names': [f.name for f in msg.fields],
-                      'formats': [order + _NUMPY_TYPES[f.datatype]
-                                  for f in msg.fields],
-                      'offsets': [f.offset for f in msg.fields],
-                      'itemsize': msg.point_step})
-    return np.frombuffer(bytes(msg.data), dtype=dtype,
-                         count=msg.width * msg.height)
 
 
 # -- Imu -------------------------------------------------------------------
@@ -262,17 +246,18 @@ class ImuEncoder:
                 _deserialize(mine[0], Imu) == probe
 
     def encode(self, times_ns: np.ndarray, ax: np.ndarray, ay: np.ndarray
-               ) -> List[Message]:
+               ) -> Tuple[Message, ...]:
         """
         Return one serialized Imu (bytes) per sample.
 
         Falls back to Imu message objects when the CDR layout check of the
-        constructor failed (another RMW's serialization).
+        constructor failed (another RMW's serialization): :attr:`raw`
+        says which.
         """
         times_ns = np.asarray(times_ns, dtype=np.int64)
         if not self.raw:
-            return [imu_message(ns_to_time(ns), self.frame_id, x, y)
-                    for ns, x, y in zip(times_ns, ax, ay)]
+            return tuple(imu_message(ns_to_time(ns), self.frame_id, x, y)
+                         for ns, x, y in zip(times_ns, ax, ay))
         n = len(times_ns)
         size = len(self._template)
         raw = np.tile(self._template, n)
@@ -282,7 +267,7 @@ class ImuEncoder:
         rec['ax'] = ax
         rec['ay'] = ay
         data = raw.tobytes()
-        return [data[k * size:(k + 1) * size] for k in range(n)]
+        return tuple(data[k * size:(k + 1) * size] for k in range(n))
 
 
 def _serialize(msg) -> bytes:
@@ -332,6 +317,60 @@ def diagnostic_array(stamp: Time, statuses: Sequence[DiagnosticStatus]
 
 # -- the block encoder -------------------------------------------------------
 
+@dataclass(frozen=True)
+class ImuSamples:
+    """
+    The Imu messages of one sensor for one block, one per Imu sample.
+
+    Attributes
+    ----------
+    topic : str
+        Relative topic, ``accel/<sensor>``.
+    messages : tuple
+        Serialized CDR (``bytes``) when :attr:`raw`, else
+        ``sensor_msgs/Imu`` objects.
+    raw : bool
+        Whether :attr:`messages` are bytes, ready for a raw publish or a
+        bag, or message objects (the CDR layout check failed).
+
+    """
+
+    topic: str
+    messages: Tuple[Message, ...]
+    raw: bool
+
+
+@dataclass(frozen=True)
+class EncodedBlock:
+    """
+    Every message of one block: one per topic, and the Imu samples.
+
+    Attributes
+    ----------
+    vibration, truth : PointCloud2
+        The accelerometer readings and tacho; the model's exact signals.
+    joint_states : JointState
+        Angles, speeds and torques at the block's last sample.
+    mesh_force : WrenchStamped
+        The block-mean mesh force.
+    imu : tuple of ImuSamples
+        One entry per sensor, in :data:`SENSOR_NAMES` order.
+
+    """
+
+    vibration: PointCloud2
+    truth: PointCloud2
+    joint_states: JointState
+    mesh_force: WrenchStamped
+    imu: Tuple[ImuSamples, ...]
+
+    def per_block(self) -> Tuple[Tuple[str, object], ...]:
+        """Return ``(relative topic, message)`` of the one-per-block topics."""
+        return (('vibration', self.vibration), ('truth', self.truth),
+                ('joint_states', self.joint_states),
+                ('mesh_force', self.mesh_force))
+
+
 class BlockEncoder:
     """
     Turn consecutive model blocks into the node's messages.
@@ -339,52 +378,37 @@ class BlockEncoder:
     Parameters
     ----------
     config : SpindleConfig
-        Gives the DAQ and Imu rates.
+        Gives the DAQ and Imu rates and the ``accel.*`` sensor parameters.
     frame_prefix : str
         Prepended to every frame_id.
 
     Notes
     -----
-    The encoder holds the anti-alias filter state of the Imu streams, so
-    blocks must be fed in order without gaps (as ``model.advance`` gives
-    them). Frames: ``<prefix>rb1`` / ``<prefix>rb2`` (accelerometers on the
-    bearing housings, x/y radial as the model's), ``<prefix>spindle``
-    (vibration, truth, joint_states) and ``<prefix>mesh_line_of_action``
-    (mesh force, x along the line of action).
+    The encoder holds the sensor noise streams and the anti-alias filter
+    state of the Imu streams, so blocks must be fed in order without gaps
+    (as ``model.advance`` gives them). Frames: ``<prefix>rb1`` /
+    ``<prefix>rb2`` (accelerometers on the bearing housings, x/y radial as
+    the model's), ``<prefix>spindle`` (vibration, truth, joint_states) and
+    ``<prefix>mesh_line_of_action`` (mesh force, x along the line of
+    action).
 
     """
 
-    def __init__(self, config: SpindleConfig, frame_prefix: str = '',
-                 sensors: bool = True):
+    def __init__(self, config: SpindleConfig, frame_prefix: str = ''):
         self.rate = config.sensor.daq_rate_hz
         # accelerometer readings (accel.*) and the tachometer for
-        # vibration and accel/<sensor>; truth keeps the model's values.
-        # Imported here: fault_topics builds on this module.
-        self.sensors = None
-        if sensors:
-            from .fault_topics import SensorStage
-            self.sensors = SensorStage(config)
+        # vibration and accel/<sensor>; truth keeps the model's values
+        self.sensors = SensorStage(config)
         self._sensor_config = config
         self.imu_rate = config.sensor.imu_rate_hz
         self.frame_spindle = frame_prefix + 'spindle'
         self.frame_mesh = frame_prefix + 'mesh_line_of_action'
-        self.sensor_frames = {s: frame_prefix + s for s in SENSORS}
-        self._accel_cols = [CHANNELS.index(ch) for s in SENSORS
-                            for ch in SENSORS[s]]
+        self.sensor_frames = {s: frame_prefix + s for s in SENSOR_NAMES}
         self.decimator = Decimator(self.rate, self.imu_rate,
-                                   len(self._accel_cols))
+                                   2 * len(SENSOR_NAMES))
         self.imu = {s: ImuEncoder(f) for s, f in self.sensor_frames.items()}
         self._next_index = None
-        self._vib_cols = [CHANNELS.index(ch) for s in SENSORS
-                          for ch in SENSORS[s]]
-        self.vibration_layout = CloudLayout(
-            [('t', np.float64)] + [(f'{s}_{axis}', np.float32)
-                                   for s in SENSORS for axis in 'xy'])
-        # with the once-per-revolution tachometer pulse (1 high, 0 low)
-        self.vibration_tacho_layout = CloudLayout(
-            [('t', np.float64)] + [(f'{s}_{axis}', np.float32)
-                                   for s in SENSORS for axis in 'xy']
-            + [('tacho', np.float32)])
+        self.vibration_layout = CloudLayout(VIBRATION_FIELDS)
         # truth: float64 columns first, so a block packs as two slabs
         self._truth64 = [CHANNELS.index(c) for c in CHANNELS
                          if c in TRUTH_FLOAT64]
@@ -423,25 +447,27 @@ class BlockEncoder:
         return np.hstack([np.ascontiguousarray(a).view(np.uint8).reshape(n, -1)
                           for a in slabs]).tobytes()
 
-    def vibration(self, block: Block, tacho: Optional[np.ndarray] = None
-                  ) -> PointCloud2:
+    def vibration(self, start_index: int, readings: np.ndarray,
+                  pulse: np.ndarray) -> PointCloud2:
         """
-        Return every accelerometer sample of the block (one point each).
+        Return every accelerometer sample of a block (one point each).
 
-        With ``tacho`` (the pulse at every sample) the cloud has a
-        ``tacho`` field (float32) after the accelerometers.
+        Parameters
+        ----------
+        start_index : int
+            Global index of the block's first sample (the stamp).
+        readings : ndarray, shape (n, 2 len(SENSOR_NAMES))
+            Sensor x and y readings, m/s^2 (``SensorStage.measure``).
+        pulse : ndarray, shape (n,)
+            Tachometer pulse at every sample.
+
         """
-        n = len(block)
-        cols = self._vib_cols
-        if tacho is None:
-            layout, accel = self.vibration_layout, block.data[:, cols]
-        else:
-            layout = self.vibration_tacho_layout
-            accel = np.column_stack((block.data[:, cols], tacho))
+        n = len(readings)
+        accel = np.column_stack((readings, pulse))
         data = self._slabs(n, [self._offsets(n)[:, None],
                                accel.astype('<f4')])
-        return layout.message(
-            self.header(block.start_index, self.frame_spindle), data, n)
+        return self.vibration_layout.message(
+            self.header(start_index, self.frame_spindle), data, n)
 
     def truth(self, block: Block, resync: bool = False) -> PointCloud2:
         """
@@ -464,8 +490,9 @@ class BlockEncoder:
             self.header(block.start_index, self.frame_spindle),
             self._slabs(n, slabs), n)
 
-    def accel(self, block: Block) -> Dict[str, List[Message]]:
-        """Return the anti-aliased, decimated Imu messages per sensor."""
+    def _follow(self, block: Block) -> None:
+        # the noise streams and the Imu filter go on from the last block:
+        # refuse a gap or a repeat before any of them moves
         if self._next_index is None:
             # the filter's sample 0 is this block's first sample
             self._offset = block.start_index
@@ -473,13 +500,24 @@ class BlockEncoder:
             raise ValueError(f'block starts at sample {block.start_index},'
                              f' expected {self._next_index}')
         self._next_index = block.start_index + len(block)
-        index, y = self.decimator.process(block.data[:, self._accel_cols])
+
+    def accel(self, readings: np.ndarray) -> Tuple[ImuSamples, ...]:
+        """
+        Return the anti-aliased, decimated Imu messages of every sensor.
+
+        Parameters
+        ----------
+        readings : ndarray, shape (n, 2 len(SENSOR_NAMES))
+            The readings of the block :meth:`encode` is encoding, at the
+            DAQ rate.
+
+        """
+        index, y = self.decimator.process(readings)
         times = sample_times_ns(index + self._offset, self.rate)
-        out = {}
-        for k, sensor in enumerate(SENSORS):
-            out[sensor] = self.imu[sensor].encode(times, y[:, 2 * k],
-                                                  y[:, 2 * k + 1])
-        return out
+        return tuple(
+            ImuSamples(f'accel/{sensor}', self.imu[sensor].encode(
+                times, y[:, 2 * k], y[:, 2 * k + 1]), self.imu[sensor].raw)
+            for k, sensor in enumerate(SENSOR_NAMES))
 
     def joint_states(self, block: Block) -> JointState:
         """Return motor and spindle angle, speed and torque at the last sample."""
@@ -504,20 +542,16 @@ class BlockEncoder:
         msg.wrench.force.x = float(np.mean(block['mesh_force']))
         return msg
 
-    def encode(self, block: Block, config: Optional[SpindleConfig] = None
-               ) -> Dict[str, Union[object, List[Message]]]:
+    def encode(self, block: Block, config: Optional[SpindleConfig] = None,
+               resync: bool = False) -> EncodedBlock:
         """
-        Return every message of one block by relative topic name.
+        Return every message of one block.
 
-        ``accel/<sensor>`` map to lists (one message per Imu sample, as
-        bytes or Imu), the other topics to one message each.
-
-        With the sensor stage (the default), ``vibration`` and
-        ``accel/<sensor>`` carry the accelerometer readings
-        (``fault_topics.SensorStage``: mounting, axes, sensitivity, noise,
-        bias, range) and ``vibration`` the ``tacho`` field, while
-        ``truth``, ``joint_states`` and ``mesh_force`` carry the model's
-        values.
+        ``vibration`` and ``accel/<sensor>`` carry the accelerometer
+        readings (:class:`~spindle_sim_ros.model.sensors.SensorStage`:
+        mounting, axes, sensitivity, noise, bias, range) and ``vibration``
+        the ``tacho`` field, while ``truth``, ``joint_states`` and
+        ``mesh_force`` carry the model's values.
 
         Parameters
         ----------
@@ -526,19 +560,25 @@ class BlockEncoder:
         config : SpindleConfig, optional
             The configuration in force, when it may have changed at run
             time (``accel.*`` apply from this block); default: unchanged.
+        resync : bool
+            Mark the first sample of ``truth`` (field ``resync``): the node
+            resynchronised its pace at this block.
+
+        Raises
+        ------
+        ValueError
+            When the block does not start where the previous one ended
+            (nothing is changed then).
 
         """
-        measured, tacho = block, None
-        if self.sensors is not None:
-            if config is not None and config is not self._sensor_config:
-                self._sensor_config = config
-                self.sensors.configure(config)
-            measured = self.sensors.apply(block)
-            tacho = self.sensors.tacho(block)
-        out = {'vibration': self.vibration(measured, tacho),
-               'truth': self.truth(block),
-               'joint_states': self.joint_states(block),
-               'mesh_force': self.mesh_force(block)}
-        for sensor, msgs in self.accel(measured).items():
-            out[f'accel/{sensor}'] = msgs
-        return out
+        self._follow(block)
+        if config is not None and config is not self._sensor_config:
+            self._sensor_config = config
+            self.sensors.configure(config)
+        readings, pulse = self.sensors.measure(block)
+        return EncodedBlock(
+            vibration=self.vibration(block.start_index, readings, pulse),
+            truth=self.truth(block, resync),
+            joint_states=self.joint_states(block),
+            mesh_force=self.mesh_force(block),
+            imu=self.accel(readings))

@@ -42,7 +42,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, \
 
 from . import interface, messages, network
 from .commands import CommandInput, RateLimitedLog
-from .fault_topics import current_labels, label_array, label_speed, \
+from .fault_labels import current_labels, label_array, label_speed, \
     LabelTracker
 from .indicator_topics import IndicatorEncoder
 from .model import Commands, NumericalError, ParameterError, SpindleModel
@@ -296,41 +296,37 @@ class SpindleSimNode(Node):
                 block = self._advance(n)
             # the model's config: runtime accel.* changes (parameter sets,
             # scenario events) reach the sensor stage from this block
-            msgs = self.encoder.encode(block, self.model.config)
-            msgs.update(self.indicators.encode(msgs['vibration'], block,
-                                               self.model.config))
+            # (the first block after a resynchronisation: marked in truth)
+            encoded = self.encoder.encode(block, self.model.config,
+                                          resync=self._resync_mark)
+            extra = self.indicators.encode(encoded.vibration, block,
+                                           self.model.config)
         except Exception as err:  # noqa: B902 - restore, report, go on
             self._restore(saved)
             self.encoder.reset()
             self._failed(f'{type(err).__name__}: {err}')
             return False
-        if self._resync_mark:
-            # the first block after a resynchronisation: marked in truth
-            self._resync_mark = False
-            msgs['truth'] = self.encoder.truth(block, resync=True)
-        self._publish(block, msgs)
+        self._resync_mark = False
+        self._publish(block, encoded, extra)
         return True
 
-    def _publish(self, block, msgs) -> None:
+    def _publish(self, block, encoded: messages.EncodedBlock,
+                 extra) -> None:
         last = block.start_index + len(block) - 1
         if self.clock_pub is not None:
             self.clock_pub.publish(self._clock_type(
                 clock=messages.index_to_time(last, block.rate)))
-        for topic, msg in msgs.items():
-            if isinstance(msg, list):
-                raw = self._raw.get(topic)
-                if raw is not None and msg and isinstance(msg[0], bytes):
-                    for m in msg:
-                        raw(m)
-                else:
-                    for m in msg:
-                        self.pubs[topic].publish(m)
-            else:
-                self.pubs[topic].publish(msg)
+        for topic, msg in encoded.per_block() + tuple(extra.items()):
+            self.pubs[topic].publish(msg)
+        for imu in encoded.imu:
+            publish = self._raw.get(imu.topic) if imu.raw else None
+            publish = publish or self.pubs[imu.topic].publish
+            for m in imu.messages:
+                publish(m)
         self.telemetry.take_block(block, self.run_state.update(
             block, self.commands, self.model))
         # the speed at the last sample without its mesh ripple: label
-        # frequencies follow a run-up without lag (fault_topics.label_speed)
+        # frequencies follow a run-up without lag (fault_labels.label_speed)
         self._publish_labels(last, label_speed(block['motor_speed']))
 
     def _publish_labels(self, index: int, motor_speed: float) -> None:

@@ -32,9 +32,9 @@ keys, levels and messages; the achieved real-time factor is the batch
 run's, the pacing counters 0), ``/clock`` once per block when
 ``publish_clock`` is set.
 ``fault_labels`` (transient-local, as the node's) holds the labels of
-:mod:`spindle_sim_ros.fault_topics` at t = 0 and then whenever they change
+:mod:`spindle_sim_ros.fault_labels` at t = 0 and then whenever they change
 (evaluated at each block's last sample with its motor speed,
-:func:`~spindle_sim_ros.fault_topics.label_speed`, and the model
+:func:`~spindle_sim_ros.fault_labels.label_speed`, and the model
 configuration in force, so a scenario's fault events show
 up).
 
@@ -52,6 +52,7 @@ import numpy as np
 from . import interface
 from .model import Block, Commands, SIGNALS, SpindleConfig
 from .node_params import NodeParams
+from .pointcloud import cloud_to_array
 from .private_api import BulkMcap, imu_stamp
 from .telemetry import RunState, Telemetry
 
@@ -175,9 +176,9 @@ class BagRecorder:
         self._bulk = BulkMcap.attach(self.writer)
         self._clouds = {'vibration': _CloudCdr(serialize_message),
                         'truth': _CloudCdr(serialize_message)}
-        # fault labels: at t = 0, then whenever they change (fault_topics'
+        # fault labels: at t = 0, then whenever they change (the node's
         # tracker), evaluated at each block's last sample
-        from .fault_topics import current_labels, label_array, \
+        from .fault_labels import current_labels, label_array, \
             label_speed, LabelTracker
         self._current_labels, self._label_array = current_labels, label_array
         self._label_speed = label_speed
@@ -229,28 +230,28 @@ class BagRecorder:
         """
         # the configuration in force: the encoder's sensor stage (readings
         # on vibration and accel/<sensor>, tacho) follows accel.* changes
-        msgs = self.encoder.encode(block, model.config)
-        msgs.update(self.indicators.encode(msgs['vibration'], block,
-                                           model.config))
+        encoded = self.encoder.encode(block, model.config)
+        extra = self.indicators.encode(encoded.vibration, block,
+                                       model.config)
         ns = self._messages.sample_times_ns
         t0 = int(ns(block.start_index, self.rate)[0])
-        for topic, msg in msgs.items():
-            if isinstance(msg, list):
-                # the encoder gives all bytes (checked CDR) or all objects
-                if msg and self._bulk is not None and \
-                        isinstance(msg[0], bytes):
-                    self._bulk.write(self.connections[topic], msg)
-                    self.counts[topic] = self.counts.get(topic, 0) + len(msg)
-                    continue
-                for m in msg:
-                    self._write(topic, _stamp(m), m)
-            elif topic == 'joint_states':
-                last = block.start_index + len(block) - 1
-                self._write(topic, int(ns(last, self.rate)[0]), msg)
-            elif topic in self._clouds:
-                self._write(topic, t0, self._clouds[topic].serialize(msg))
-            else:
-                self._write(topic, t0, msg)
+        for topic, msg in encoded.per_block():
+            # log time = header stamp (joint_states: the last sample)
+            data = self._clouds[topic].serialize(msg) \
+                if topic in self._clouds else msg
+            self._write(topic, _stamp_ns(msg.header.stamp), data)
+        for topic, msg in extra.items():
+            self._write(topic, t0, msg)
+        for imu in encoded.imu:
+            if imu.raw and imu.messages and self._bulk is not None:
+                self._bulk.write(self.connections[imu.topic], imu.messages)
+                self.counts[imu.topic] = self.counts.get(imu.topic, 0) + \
+                    len(imu.messages)
+                continue
+            for m in imu.messages:
+                stamp = imu_stamp(m) if imu.raw else \
+                    _stamp_ns(m.header.stamp)
+                self._write(imu.topic, stamp, m)
         state = self.run_state.update(block, commands, model)
         self.telemetry.take_block(block, state)
         self.telemetry.commands = commands
@@ -262,7 +263,7 @@ class BagRecorder:
             self._write('/clock', int(ns(last, self.rate)[0]), Clock(
                 clock=self._messages.index_to_time(last, self.rate)))
         # the speed at the last sample without its mesh ripple
-        # (fault_topics.label_speed), as the node
+        # (fault_labels.label_speed), as the node
         self._write_labels(end - 1, model.config,
                            self._label_speed(block['motor_speed']))
         while self._next_diag < end:
@@ -405,10 +406,9 @@ class _CloudCdr:
                 and bytes(back.data) == bytes(msg.data))
 
 
-def _stamp(msg) -> int:
-    if isinstance(msg, bytes):
-        return imu_stamp(msg)
-    return msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
+def _stamp_ns(stamp) -> int:
+    """Return a ``builtin_interfaces/Time`` in integer nanoseconds."""
+    return stamp.sec * 10 ** 9 + stamp.nanosec
 
 
 def directory_size(path: str) -> int:
@@ -421,27 +421,6 @@ def directory_size(path: str) -> int:
 
 
 # -- reading -------------------------------------------------------------------
-
-_POINTFIELD_NUMPY = {1: 'i1', 2: 'u1', 3: 'i2', 4: 'u2', 5: 'i4', 6: 'u4',
-                     7: 'f4', 8: 'f8'}
-
-
-def cloud_to_array(msg) -> np.ndarray:
-    """
-    Decode a (rosbags or rclpy) PointCloud2 into a numpy structured array.
-
-    Works on any message object with the PointCloud2 fields; needs numpy
-    only.
-    """
-    order = '>' if msg.is_bigendian else '<'
-    dtype = np.dtype({'names': [f.name for f in msg.fields],
-                      'formats': [order + _POINTFIELD_NUMPY[f.datatype]
-                                  for f in msg.fields],
-                      'offsets': [f.offset for f in msg.fields],
-                      'itemsize': msg.point_step})
-    return np.frombuffer(memoryview(msg.data).cast('B'), dtype=dtype,
-                         count=msg.width * msg.height)
-
 
 def read_truth(path: str, topic: Optional[str] = None
                ) -> Dict[str, np.ndarray]:

@@ -20,11 +20,14 @@ import math
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
-from sensor_msgs.msg import Imu, PointCloud2
-from spindle_sim_ros.messages import BlockEncoder, decode_cloud, \
-    ImuEncoder, sample_times_ns, SENSORS
+from sensor_msgs.msg import Imu, PointCloud2, PointField
+from spindle_sim_ros.interface import SENSOR_NAMES
+from spindle_sim_ros.messages import BlockEncoder, EncodedBlock, \
+    ImuEncoder, sample_times_ns, VIBRATION_FIELDS
 from spindle_sim_ros.model import SpindleConfig, SpindleModel
 from spindle_sim_ros.model.kernel import CHANNELS
+from spindle_sim_ros.model.sensors import SensorStage
+from spindle_sim_ros.pointcloud import cloud_to_array, POINTFIELD_NUMPY
 
 
 @pytest.fixture(scope='module')
@@ -72,27 +75,61 @@ def test_raw_imu_bytes_are_what_rclpy_would_send(frame):
 def test_vibration_cloud_round_trip(blocks):
     config, (block, _, _) = blocks
     enc = BlockEncoder(config, 'p/')
-    msg = deserialize_message(serialize_message(enc.vibration(block)),
+    msg = deserialize_message(serialize_message(enc.encode(block).vibration),
                               PointCloud2)
     assert (msg.height, msg.width, msg.is_dense, msg.is_bigendian) == \
         (1, len(block), True, False)
     assert msg.header.frame_id == 'p/spindle'
     t0 = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
     assert t0 == pytest.approx(block.t0, abs=1e-9)  # rounded to 1 ns
-    pts = decode_cloud(msg)
-    assert pts.dtype.names == ('t', 'rb1_x', 'rb1_y', 'rb2_x', 'rb2_y')
+    pts = cloud_to_array(msg)
+    assert pts.dtype.names == ('t', 'rb1_x', 'rb1_y', 'rb2_x', 'rb2_y',
+                               'tacho')
+    assert pts.dtype.names == tuple(name for name, _ in VIBRATION_FIELDS)
     np.testing.assert_array_equal(pts['t'], np.arange(len(block)) / 25600)
-    for sensor, (cx, cy) in SENSORS.items():
-        # float32 on the wire: exact to float32 rounding
+    for sensor in SENSOR_NAMES:
+        # the default sensors are ideal: the readings are the housing's
+        # accelerations, exact to float32 rounding on the wire
         np.testing.assert_array_equal(pts[f'{sensor}_x'],
-                                      block[cx].astype(np.float32))
+                                      block[f'{sensor}_ax'].astype(np.float32))
         np.testing.assert_array_equal(pts[f'{sensor}_y'],
-                                      block[cy].astype(np.float32))
+                                      block[f'{sensor}_ay'].astype(np.float32))
+    assert set(np.unique(pts['tacho'])) <= {0.0, 1.0}
+
+
+def test_pointfield_table_is_the_message_definition():
+    # the one datatype table (pointcloud.py has no ROS import) against
+    # sensor_msgs/PointField's own constants
+    for name, code in (('INT8', 'i1'), ('UINT8', 'u1'), ('INT16', 'i2'),
+                       ('UINT16', 'u2'), ('INT32', 'i4'), ('UINT32', 'u4'),
+                       ('FLOAT32', 'f4'), ('FLOAT64', 'f8')):
+        assert POINTFIELD_NUMPY[getattr(PointField, name)] == code
+
+
+def test_sensor_stage_changes_the_readings_not_the_truth(blocks):
+    """Noise goes into vibration and the Imu streams, never into truth."""
+    config, (block, _, _) = blocks
+    config = config.replace(**{'accel.rb1_noise_density': 1e-2})
+    readings, pulse = SensorStage(config).measure(block)
+    noise = readings[:, 0] - block['rb1_ax']
+    # at the DAQ rate: std = density sqrt(25600 / 2) = 1.13 m/s^2 (1024
+    # samples: within 10 %)
+    assert np.std(noise) == pytest.approx(1e-2 * np.sqrt(12800), rel=0.1)
+    np.testing.assert_array_equal(readings[:, 3], block['rb2_ay'])
+    encoded = BlockEncoder(config).encode(block)
+    vib = cloud_to_array(encoded.vibration)
+    # the encoder's own stage draws the same noise (same seed)
+    np.testing.assert_array_equal(vib['rb1_x'],
+                                  readings[:, 0].astype(np.float32))
+    np.testing.assert_array_equal(vib['tacho'], pulse.astype(np.float32))
+    truth = cloud_to_array(encoded.truth)
+    np.testing.assert_array_equal(truth['rb1_ax'],
+                                  block['rb1_ax'].astype(np.float32))
 
 
 def test_truth_cloud_has_every_signal(blocks):
     config, (block, _, _) = blocks
-    pts = decode_cloud(BlockEncoder(config).truth(block))
+    pts = cloud_to_array(BlockEncoder(config).truth(block))
     assert set(pts.dtype.names) == {'t', *CHANNELS}
     for name in CHANNELS:
         if name in ('motor_angle', 'spindle_angle'):
@@ -105,26 +142,43 @@ def test_truth_cloud_has_every_signal(blocks):
 def test_imu_stream_is_continuous_across_blocks(blocks):
     config, bl = blocks
     enc = BlockEncoder(config)
-    stamps = {s: [] for s in SENSORS}
+    stamps = {f'accel/{s}': [] for s in SENSOR_NAMES}
     for block in bl:
-        for sensor, msgs in enc.accel(block).items():
-            stamps[sensor] += [deserialize_message(m, Imu).header.stamp
-                               for m in msgs]
-    for sensor, st in stamps.items():
+        for imu in enc.encode(block).imu:
+            assert imu.raw  # checked CDR bytes on this rclpy
+            stamps[imu.topic] += [deserialize_message(m, Imu).header.stamp
+                                  for m in imu.messages]
+    for topic, st in stamps.items():
         ns = np.array([s.sec * 10 ** 9 + s.nanosec for s in st])
         # on the 1/1600 s grid, none missing or repeated at block edges
         np.testing.assert_array_equal(np.diff(ns), 625000)
     with pytest.raises(ValueError):
-        enc.accel(bl[0])  # not the next block: refused, not silently mixed
+        enc.encode(bl[0])  # not the next block: refused, not mixed
 
 
 def test_encode_gives_every_block_topic(blocks):
     config, (block, _, _) = blocks
     out = BlockEncoder(config).encode(block)
-    assert set(out) == {'vibration', 'truth', 'joint_states', 'mesh_force',
-                        'accel/rb1', 'accel/rb2'}
-    js = out['joint_states']
+    assert isinstance(out, EncodedBlock)
+    assert [topic for topic, _ in out.per_block()] == [
+        'vibration', 'truth', 'joint_states', 'mesh_force']
+    assert [imu.topic for imu in out.imu] == ['accel/rb1', 'accel/rb2']
+    # 1024 samples at 25600 Hz decimated by 16, less the anti-alias
+    # filter's latency in the first block
+    counts = [len(imu.messages) for imu in out.imu]
+    assert counts[0] == counts[1] and 0 < counts[0] <= 64
+    assert all(isinstance(m, bytes) for imu in out.imu for m in imu.messages)
+    js = out.joint_states
     assert js.name == ['motor', 'spindle']
     assert js.velocity[0] == block['motor_speed'][-1]
-    assert out['mesh_force'].wrench.force.x == pytest.approx(
+    assert out.mesh_force.wrench.force.x == pytest.approx(
         float(np.mean(block['mesh_force'])), rel=1e-12)
+
+
+def test_resync_marks_the_first_truth_sample(blocks):
+    config, (block, _, _) = blocks
+    plain = cloud_to_array(BlockEncoder(config).encode(block).truth)
+    marked = cloud_to_array(
+        BlockEncoder(config).encode(block, resync=True).truth)
+    assert 'resync' not in plain.dtype.names
+    assert marked['resync'].tolist() == [1] + [0] * (len(block) - 1)

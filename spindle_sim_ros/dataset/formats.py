@@ -18,7 +18,7 @@ Dataset output formats besides the rosbag2: Parquet and CWRU-style .mat.
 Each writer is a ``run_batch`` sink, ``sink(block, commands, model, rtf)``,
 fed the model's blocks in order, with a :meth:`close` that finishes the
 file. Both apply the same sensor stage as the node and the bag writer
-(``fault_topics.SensorStage``, seeded by ``accel.seed``), so the readings
+(``model.sensors.SensorStage``, seeded by ``accel.seed``), so the readings
 are those a bag of the same run carries on ``vibration``.
 
 Parquet (:class:`ParquetSink`): one file per run, one column per signal:
@@ -48,7 +48,7 @@ import numpy as np
 
 from ..model import Block, SpindleConfig
 from ..model.kernel import CHANNEL_UNITS, CHANNELS
-from ..model.sensors import SENSOR_NAMES
+from ..model.sensors import SENSOR_NAMES, SensorStage
 
 #: columns stored as float64 (as on the truth topic)
 FLOAT64 = ('t', 'motor_angle', 'spindle_angle')
@@ -80,21 +80,16 @@ class _Readings:
     """The sensor stage of the node, applied block by block."""
 
     def __init__(self, config: SpindleConfig):
-        from ..fault_topics import SensorStage
         self.stage = SensorStage(config)
         self._config = config
-        self._cols = {s: [CHANNELS.index(f'{s}_ax'), CHANNELS.index(f'{s}_ay')]
-                      for s in SENSOR_NAMES}
 
     def __call__(self, block: Block, config: SpindleConfig) -> np.ndarray:
         """Return the readings, shape (n, 2 per sensor + tacho)."""
         if config is not self._config:
             self._config = config
             self.stage.configure(config)
-        measured = self.stage.apply(block)
-        cols = [c for s in SENSOR_NAMES for c in self._cols[s]]
-        return np.column_stack([measured.data[:, cols],
-                                self.stage.tacho(block)])
+        readings, pulse = self.stage.measure(block)
+        return np.column_stack([readings, pulse])
 
 
 class ParquetSink:

@@ -59,19 +59,19 @@ class LabelLog:
     Sink that keeps the fault-label timeline of a run.
 
     The labels are those the node and the bag writer publish on
-    ``fault_labels`` (``fault_topics.current_labels``), evaluated as the
+    ``fault_labels`` (``fault_labels.current_labels``), evaluated as the
     bag writer does at the last sample of every block; a new
     entry ``{'t': s, 'labels': [...]}`` is kept whenever they change
-    (``fault_topics.LabelTracker``).
+    (``fault_labels.LabelTracker``).
     """
 
     def __init__(self, config):
-        from .. import fault_topics
-        from ..fault_topics import current_labels, LabelTracker
+        from .. import fault_labels
+        from ..fault_labels import current_labels, LabelTracker
         self._current = current_labels
         # the speed the bag writer evaluates the labels at: its own rule
-        # where fault_topics has one (label_speed), else the block mean
-        self._speed = getattr(fault_topics, 'label_speed',
+        # where fault_labels has one (label_speed), else the block mean
+        self._speed = getattr(fault_labels, 'label_speed',
                               lambda speed: float(np.mean(speed)))
         self._tracker = LabelTracker()
         self.timeline: List[Dict[str, Any]] = []

@@ -50,8 +50,11 @@ from .daq import Decimator
 from .params import SpindleConfig
 from .simulator import Block
 
-#: accelerometers: name -> default housing; housing -> model channels
-SENSOR_NAMES = ('rb1', 'rb2')
+#: accelerometer names, in the order of the vibration fields; each is
+#: mounted on the housing of the same name unless ``accel.<name>_location``
+#: says otherwise (the one list: ``interface.SENSOR_NAMES`` is this)
+SENSOR_NAMES: Tuple[str, ...] = ('rb1', 'rb2')
+#: bearing housing -> model channels of its x and y accelerations, m/s^2
 HOUSING_CHANNELS = {'rb1': ('rb1_ax', 'rb1_ay'), 'rb2': ('rb2_ax', 'rb2_ay')}
 
 
@@ -219,3 +222,48 @@ class SensorArray:
         """Return ``{name: (index, readings)}`` for the next block."""
         return {name: self.sensors[name].process(block)
                 for name in (names or SENSOR_NAMES)}
+
+
+class SensorStage:
+    """
+    What the node's sensor topics carry: readings at the DAQ rate, and tacho.
+
+    ``vibration`` has one point per DAQ sample for every sensor, so the
+    sensors read at the DAQ rate here, and the ``accel/<sensor>`` Imu
+    streams are decimated from these readings (``sensor.imu_rate_hz``,
+    anti-aliased by the message encoder). ``truth`` keeps the model's exact
+    values: the stage never changes a block.
+
+    Parameters
+    ----------
+    config : SpindleConfig
+        ``accel.*`` parameters and the DAQ rate.
+
+    """
+
+    def __init__(self, config: SpindleConfig):
+        daq_rate = config.replace(**{f'accel.{s}_rate_hz': 0.0
+                                     for s in SENSOR_NAMES})
+        self.sensors = SensorArray(daq_rate)
+
+    def configure(self, config: SpindleConfig) -> None:
+        """Apply runtime ``accel.*`` changes (the noise streams go on)."""
+        self.sensors.configure(config)
+
+    def measure(self, block: Block) -> Tuple[np.ndarray, np.ndarray]:
+        """
+        Return the readings and the tachometer pulse of the next block.
+
+        Returns
+        -------
+        readings : ndarray, shape (n, 2 len(SENSOR_NAMES))
+            Sensor x and y readings, m/s^2, sensor by sensor in
+            :data:`SENSOR_NAMES` order, at every sample of ``block``.
+        pulse : ndarray, shape (n,)
+            Tachometer pulse (1.0 high, 0.0 low) at every sample.
+
+        """
+        readings = np.empty((len(block), 2 * len(SENSOR_NAMES)))
+        for k, (_, values) in enumerate(self.sensors.process(block).values()):
+            readings[:, 2 * k:2 * k + 2] = values
+        return readings, self.sensors.tacho.process(block)

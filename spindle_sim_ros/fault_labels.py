@@ -13,27 +13,22 @@
 # limitations under the License.
 
 """
-Fault labels and sensor realism for the node's topics.
+Fault labels: the ``fault_labels`` topic of the node and of its bags.
 
-ROS-side helpers (messages only, no node) that the ``sim`` node and an
-offline bag writer share:
-
-- :func:`label_array` turns the ground truth of
-  :func:`spindle_sim_ros.model.faults.active_faults` into the
-  ``fault_labels`` DiagnosticArray: one status per active fault, named
-  ``fault/gear`` or ``fault/bearing``, level WARN, key-values ``kind``,
-  ``location``, ``severity``, ``severity_units``, ``onset``,
+- :func:`current_labels` flattens the ground truth of
+  :func:`spindle_sim_ros.model.faults.active_faults` into key-values;
+- :func:`label_array` turns them into the ``fault_labels``
+  DiagnosticArray: one status per active fault, named ``fault/gear`` or
+  ``fault/bearing``, level WARN, key-values ``kind``, ``location``,
+  ``severity``, ``severity_units``, ``onset``,
   ``characteristic_frequency_hz`` and ``<name>_hz`` for every related
   frequency. An empty array means a healthy spindle.
 - :class:`LabelTracker` decides when to republish: when the set of
   faults, a text value, or a number by more than 1 % changes (the
   frequencies follow the shaft frequency); :func:`label_speed` is the
   speed they are evaluated at, once per block.
-- :class:`SensorStage` applies :mod:`spindle_sim_ros.model.sensors` to a
-  block: the accelerometer channels of the returned block are the
-  readings (``vibration`` and ``accel/<sensor>`` are encoded from it),
-  while ``truth`` keeps the model's exact values; it also gives the
-  tachometer pulse, published as the ``tacho`` field of ``vibration``.
+
+Messages only, no node: the ``sim`` node and the bag writer share it.
 """
 
 import math
@@ -41,26 +36,16 @@ from typing import Dict, List, Optional, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np
-from sensor_msgs.msg import PointCloud2
 
-from .messages import BlockEncoder, CloudLayout, diagnostic_array, \
-    diagnostic_status, SENSORS
-from .model import Block, SpindleConfig
+from .messages import diagnostic_array, diagnostic_status
+from .model import SpindleConfig
 from .model.faults import active_faults
-from .model.kernel import CHANNELS
-from .model.sensors import SensorArray
 
 #: relative change of a label's number that triggers a republication: the
 #: characteristic frequencies scale with the shaft frequency, so a label is
 #: republished when the shaft frequency moves by more than 1 % (and at most
 #: once per block: the node and the bag writer evaluate it once per block)
 LABEL_TOLERANCE = 1e-2
-
-#: the ``vibration`` cloud with the tachometer
-VIBRATION_LAYOUT = CloudLayout([('t', np.float64)]
-                               + [(f'{s}_{axis}', np.float32)
-                                  for s in SENSORS for axis in 'xy']
-                               + [('tacho', np.float32)])
 
 
 _END_WEIGHTS: Dict[int, np.ndarray] = {}
@@ -164,56 +149,3 @@ def _same(a: List[Dict[str, object]], b: List[Dict[str, object]]) -> bool:
             elif va != vb:
                 return False
     return True
-
-
-class SensorStage:
-    """
-    Accelerometer readings and the tachometer for the node's topics.
-
-    Parameters
-    ----------
-    config : SpindleConfig
-        ``accel.*`` parameters; sensors read at the DAQ rate here (the
-        ``vibration`` topic is one point per DAQ sample), whatever
-        ``accel.<name>_rate_hz`` says.
-
-    """
-
-    def __init__(self, config: SpindleConfig):
-        daq_rate = config.replace(**{f'accel.{s}_rate_hz': 0.0
-                                     for s in SENSORS})
-        self.sensors = SensorArray(daq_rate)
-        self._cols = {s: [CHANNELS.index(ch) for ch in SENSORS[s]]
-                      for s in SENSORS}
-
-    def configure(self, config: SpindleConfig) -> None:
-        """Apply runtime ``accel.*`` changes (the noise streams go on)."""
-        self.sensors.configure(config)
-
-    def apply(self, block: Block) -> Block:
-        """Return a copy of ``block`` with the accelerometer readings."""
-        data = block.data.copy()
-        for name, (_, readings) in self.sensors.process(block).items():
-            data[:, self._cols[name]] = readings
-        return Block(block.start_index, block.rate, data)
-
-    def tacho(self, block: Block) -> np.ndarray:
-        """Return the tachometer pulse at every sample of ``block``."""
-        return self.sensors.tacho.process(block)
-
-
-def vibration_with_tacho(encoder: BlockEncoder, measured: Block,
-                         pulse: np.ndarray) -> PointCloud2:
-    """
-    Return the ``vibration`` cloud with a ``tacho`` field appended.
-
-    Fields: ``t`` (float64), ``<sensor>_x``, ``<sensor>_y`` (float32,
-    m/s^2, the readings) and ``tacho`` (float32, 1 while the pulse is
-    high).
-    """
-    n = len(measured)
-    cols = [CHANNELS.index(ch) for s in SENSORS for ch in SENSORS[s]]
-    return VIBRATION_LAYOUT.pack(
-        encoder.header(measured.start_index, encoder.frame_spindle),
-        [np.arange(n) / encoder.rate]
-        + [measured.data[:, c] for c in cols] + [pulse])

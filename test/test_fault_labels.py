@@ -12,16 +12,15 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Fault labels and sensor realism as the node publishes them (no node)."""
+"""Fault labels as the node publishes them (no node)."""
 
 import numpy as np
 import pytest
 
-from spindle_sim_ros.fault_topics import current_labels, label_array, \
-    LabelTracker, SensorStage, vibration_with_tacho
-from spindle_sim_ros.messages import BlockEncoder, decode_cloud, \
-    index_to_time
-from spindle_sim_ros.model import SpindleConfig, SpindleModel
+from spindle_sim_ros.fault_labels import current_labels, label_array, \
+    LabelTracker
+from spindle_sim_ros.messages import index_to_time
+from spindle_sim_ros.model import SpindleConfig
 
 
 def faulty_config(**extra):
@@ -67,28 +66,3 @@ def test_tracker_republishes_only_on_change():
     assert tracker.changed(current_labels(changed, 1.2, 140.0))
     assert tracker.changed([])
     assert not tracker.changed([])
-
-
-def test_sensor_stage_changes_the_readings_not_the_truth():
-    """Noise goes into the accelerometer channels of a copy only."""
-    config = SpindleConfig().replace(**{'accel.rb1_noise_density': 1e-2,
-                                        'accel.rb1_rate_hz': 6400.0})
-    model = SpindleModel(config)
-    block = model.advance(model.initial_state(), 2560)
-    stage = SensorStage(config)
-    measured = stage.apply(block)
-    noise = measured['rb1_ax'] - block['rb1_ax']
-    # DAQ rate in the node, whatever rb1_rate_hz says: std = density
-    # sqrt(25600 / 2) = 1.13 m/s^2 (2560 samples: within 5 %)
-    assert np.std(noise) == pytest.approx(1e-2 * np.sqrt(12800), rel=0.05)
-    np.testing.assert_array_equal(measured['rb2_ay'], block['rb2_ay'])
-    np.testing.assert_array_equal(measured['mesh_force'],
-                                  block['mesh_force'])
-    cloud = vibration_with_tacho(BlockEncoder(config), measured,
-                                 stage.tacho(block))
-    points = decode_cloud(cloud)
-    assert points.dtype.names == ('t', 'rb1_x', 'rb1_y', 'rb2_x', 'rb2_y',
-                                  'tacho')
-    np.testing.assert_allclose(points['rb1_x'], measured['rb1_ax'],
-                               rtol=1e-6)  # float32
-    assert set(np.unique(points['tacho'])) <= {0.0, 1.0}
