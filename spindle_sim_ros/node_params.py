@@ -28,7 +28,8 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Dict
 
-from .model.params import coerce, FieldInfo, ParameterError, spec
+from .model.params import coerce, dataclass_fields, FieldInfo, \
+    ParameterError, spec
 
 
 @dataclass(frozen=True)
@@ -77,14 +78,7 @@ class NodeParams:
 
 def node_fields() -> Dict[str, FieldInfo]:
     """Return the :class:`FieldInfo` of every node parameter by name."""
-    out = {}
-    for f in dataclasses.fields(NodeParams):
-        md = f.metadata
-        out[f.name] = FieldInfo(
-            name=f.name, type=type(f.default), default=f.default,
-            units=md['units'], description=md['description'], lo=md['lo'],
-            hi=md['hi'], runtime=md['runtime'], lo_open=md['lo_open'])
-    return out
+    return {info.name: info for info in dataclass_fields(NodeParams)}
 
 
 #: ``{name: default}`` of every node parameter, in declaration order.

@@ -641,17 +641,27 @@ class FieldInfo:
         return f'{left}{self.lo:g}, {self.hi:g}]{unit}'
 
 
-def component_fields(comp: str) -> Iterator[FieldInfo]:
-    """Yield the :class:`FieldInfo` of every field of one component."""
-    cls = COMPONENTS[comp]
+def dataclass_fields(cls: type, prefix: str = '') -> Iterator[FieldInfo]:
+    """
+    Yield the :class:`FieldInfo` of every :func:`spec` field of a dataclass.
+
+    The one place a field's metadata becomes a FieldInfo: the model's
+    components (``prefix`` ``'motor.'`` ...) and the node's own parameters
+    (no prefix) alike.
+    """
     for f in dataclasses.fields(cls):
         md = f.metadata
-        yield FieldInfo(name=f'{comp}.{f.name}', type=type(f.default),
+        yield FieldInfo(name=f'{prefix}{f.name}', type=type(f.default),
                         default=f.default, units=md['units'],
                         description=md['description'], lo=md['lo'],
                         hi=md['hi'], runtime=md['runtime'],
                         lo_open=md['lo_open'],
                         choices=md.get('choices', ()))
+
+
+def component_fields(comp: str) -> Iterator[FieldInfo]:
+    """Yield the :class:`FieldInfo` of every field of one component."""
+    return dataclass_fields(COMPONENTS[comp], f'{comp}.')
 
 
 def all_fields() -> Dict[str, FieldInfo]:
