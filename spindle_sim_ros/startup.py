@@ -25,8 +25,8 @@ import sys
 from typing import Callable, List, Optional, Tuple
 
 from .model import ParameterError, SpindleConfig
-from .model.config_io import read_parameter_file
-from .model.params import all_fields, coerce
+from .model.config_io import check_file_values, read_parameter_file
+from .model.params import all_fields
 from .model.scenario import load_scenario, ScenarioError, ScenarioRunner
 from .node_params import node_fields
 from .ros_params import StartupError
@@ -99,21 +99,8 @@ def precheck_params_files(args: List[str]) -> None:
         if flag != '--params-file':
             continue
         try:
-            values = read_parameter_file(path, name, namespace,
-                                         require=False)
-            for key, value in values.items():
-                if key == 'use_sim_time' or key.startswith('qos_overrides.'):
-                    continue
-                if key not in infos:
-                    raise ParameterError(key, value, 'unknown parameter')
-                info = infos[key]
-                if info.type is float and isinstance(value, int) and \
-                        not isinstance(value, bool):
-                    value = float(value)
-                if info.type is not type(coerce(info, value)) or \
-                        (info.type is not str and isinstance(value, str)):
-                    raise ParameterError(key, value, 'expected a '
-                                         f'{info.type.__name__}')
+            check_file_values(read_parameter_file(path, name, namespace,
+                                                  require=False), infos)
         except ParameterError as err:
             raise StartupError(f'{path}: {err}') from None
 

@@ -25,6 +25,7 @@ from spindle_sim_ros.model.config_io import load_config, rcl_scalar, \
 from spindle_sim_ros.model.params import all_fields, ParameterError
 from spindle_sim_ros.startup import node_identity, precheck_params_files, \
     StartupError
+from spindle_sim_ros.node_params import node_fields
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(ROOT, 'config', 'spindle.yaml')
@@ -46,8 +47,7 @@ def test_committed_file_is_what_the_script_generates():
 
 
 def test_file_loads_as_the_default_model_config():
-    extra = _gen_config().node_defaults()
-    config = load_config(CONFIG, extra_names=extra.keys())
+    config = load_config(CONFIG, extra_fields=node_fields())
     assert config == SpindleConfig()
 
 
@@ -157,3 +157,40 @@ def test_node_identity_follows_remaps():
                           'other:__ns:=/x']) == ('spindle_sim', '/')
     assert node_identity(['sim', '--ros-args', '--remap',
                           'spindle_sim:__ns:=/y']) == ('spindle_sim', '/y')
+
+
+@pytest.mark.parametrize('body, ok', [
+    # rclpy's own parameters: the node takes them, so must batch (main's
+    # load_config refused them as unknown)
+    ('use_sim_time: true', True),
+    ('qos_overrides:\n      /vibration:\n        publisher:\n'
+     '          depth: 5', True),
+    # a quoted number is a string to rcl and the node refuses it (main's
+    # load_config converted it)
+    ("motor.supply_frequency: '45'", False),
+    ("gear.z1: '24'", False),
+    # a node parameter out of range or of the wrong type (main's load_config
+    # did not look at node parameters)
+    ('block_size: 8', False),
+    ('autostart: 1', False),
+    # an integer for a float parameter, as users type it
+    ('motor.supply_frequency: 45', True),
+    ('gear.z1: 24.0', False),
+    ('fault.bearing_kind: cracked', False),
+    ('motor.polse: 4', False),
+])
+def test_node_and_tools_check_a_parameter_file_alike(tmp_path, body, ok):
+    # one validation (config_io.check_file_values) behind both
+    path = tmp_path / 'p.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    ' + body + '\n')
+    args = ['sim', '--ros-args', '--params-file', str(path)]
+    if ok:
+        precheck_params_files(args)
+        load_config(str(path), extra_fields=node_fields())
+        return
+    with pytest.raises(StartupError) as node_err:
+        precheck_params_files(args)
+    with pytest.raises(ParameterError) as tool_err:
+        load_config(str(path), extra_fields=node_fields())
+    assert str(tool_err.value) in str(node_err.value)
+    assert '\n' not in str(node_err.value)

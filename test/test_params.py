@@ -22,7 +22,9 @@ import pytest
 from spindle_sim_ros.model import ParameterError, SpindleConfig, SpindleModel
 from spindle_sim_ros.model.config_io import dump_parameter_file, \
     load_config, read_parameter_file
-from spindle_sim_ros.model.params import all_fields, COMPONENTS
+from spindle_sim_ros.model.params import all_fields, COMPONENTS, \
+    dataclass_fields, spec
+from spindle_sim_ros.node_params import node_fields, NodeParams
 
 
 def test_every_field_has_units_description_bounds():
@@ -85,7 +87,7 @@ def test_yaml_round_trip(tmp_path):
                                      'gear.z2': 41})
     path = tmp_path / 'p.yaml'
     path.write_text(dump_parameter_file(cfg, extra={'autostart': True}))
-    assert load_config(str(path), extra_names=['autostart']) == cfg
+    assert load_config(str(path), extra_fields=node_fields()) == cfg
     assert read_parameter_file(str(path))['autostart'] is True
 
 
@@ -118,3 +120,16 @@ def test_motor_law_without_valid_torque_is_refused():
     cfg = SpindleConfig().replace(**{'motor.a': 0.0, 'motor.b': 50.0})
     with pytest.raises(ParameterError, match='eq. 19'):
         SpindleModel(cfg)
+
+
+def test_node_and_model_fields_are_built_by_one_function():
+    """node_fields and the model's fields share dataclass_fields."""
+    @dataclasses.dataclass(frozen=True)
+    class Probe:
+        mode: str = spec('a', '', 'a mode', choices=('a', 'b'))
+
+    # node_params built its FieldInfo by hand and dropped choices
+    (info,) = dataclass_fields(Probe)
+    assert info.choices == ('a', 'b') and info.range_text() == "one of 'a', 'b'"
+    assert node_fields() == {i.name: i for i in dataclass_fields(NodeParams)}
+    assert all_fields()['accel.tacho_shaft'].choices == ('spindle', 'motor')

@@ -16,19 +16,11 @@
 
 import argparse
 import sys
-from typing import Iterable, Optional
+from typing import Optional
 
 from ..model.config_io import load_config
 from ..model.params import ParameterError, SpindleConfig
-
-
-def node_parameter_names() -> Iterable[str]:
-    """Return the node-level parameter names a parameter file may hold."""
-    try:
-        from ..node_params import NODE_DEFAULTS
-    except ImportError:  # the node's parameters are not defined yet
-        return ()
-    return tuple(NODE_DEFAULTS)
+from ..node_params import node_fields
 
 
 def add_config_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,7 +38,7 @@ def config_from_args(args: argparse.Namespace) -> SpindleConfig:
     """Build the configuration, or exit 2 with a one-line error."""
     try:
         return load_config(args.params, args.assignments,
-                           extra_names=node_parameter_names(),
+                           extra_fields=node_fields(),
                            namespace=getattr(args, 'namespace', '/'))
     except ParameterError as err:
         fail(str(err))

@@ -23,12 +23,20 @@ rclpy's ``--params-file``) and by the command-line tools (here).
 
 import math
 import re
-from typing import Any, Dict, Iterable, List, Optional, Tuple
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Tuple
 
 import yaml
 
-from .params import all_fields, iter_fields, ParameterError, \
-    parse_assignments, SpindleConfig, with_values
+from .params import all_fields, coerce, FieldInfo, iter_fields, \
+    ParameterError, parse_assignments, SpindleConfig, with_values
+
+#: parameters rclpy itself takes from a parameter file: allowed there, and
+#: not checked here
+ROS_OWN_PARAMETERS = ('use_sim_time',)
+ROS_OWN_PREFIXES = ('qos_overrides.',)
+
+_TYPE_WORDS = {bool: 'true or false', int: 'an integer', float: 'a number',
+               str: 'a string'}
 
 
 # -- rcl's scalar typing ---------------------------------------------------
@@ -254,9 +262,60 @@ def read_parameter_file(path: str, node_name: str = 'spindle_sim',
     return out
 
 
+def check_file_values(values: Mapping[str, Any],
+                      infos: Mapping[str, FieldInfo]) -> Dict[str, Any]:
+    """
+    Check the values of a parameter file as the node will declare them.
+
+    The one validation of a parameter file: the node runs it on every
+    ``--params-file`` before rcl reads it, the command-line tools on
+    ``--params``, so a file one accepts the other accepts. A value must
+    have the parameter's own type as rcl types it (an integer is taken for
+    a float parameter, as the node converts it; a quoted ``'50'`` is a
+    string, which the node's declaration refuses) and lie within its range
+    or choices.
+
+    Parameters
+    ----------
+    values : mapping
+        ``{name: value}`` of :func:`read_parameter_file`.
+    infos : mapping
+        ``{name: FieldInfo}`` of every parameter the file may set.
+
+    Returns
+    -------
+    dict
+        The checked values (integers as floats for float parameters),
+        without rclpy's own (``use_sim_time``, ``qos_overrides.*``).
+
+    Raises
+    ------
+    ParameterError
+        One line naming the first unknown or bad parameter.
+
+    """
+    out: Dict[str, Any] = {}
+    for name, value in values.items():
+        if name in ROS_OWN_PARAMETERS or name.startswith(ROS_OWN_PREFIXES):
+            continue
+        info = infos.get(name)
+        if info is None:
+            raise ParameterError(name, value, 'unknown parameter')
+        if info.type is float and isinstance(value, int) and \
+                not isinstance(value, bool):
+            value = float(value)
+        if type(value) is not info.type:
+            where = f' in {info.range_text()}' \
+                if info.type in (int, float) else ''
+            raise ParameterError(name, value,
+                                 f'expected {_TYPE_WORDS[info.type]}{where}')
+        out[name] = coerce(info, value)
+    return out
+
+
 def load_config(params_file: Optional[str] = None,
                 assignments: Iterable[str] = (),
-                extra_names: Iterable[str] = (),
+                extra_fields: Optional[Mapping[str, FieldInfo]] = None,
                 namespace: str = '/') -> SpindleConfig:
     """
     Build a :class:`SpindleConfig` from a parameter file and overrides.
@@ -264,12 +323,15 @@ def load_config(params_file: Optional[str] = None,
     Parameters
     ----------
     params_file : str, optional
-        ROS parameter file; None for the built-in defaults.
+        ROS parameter file; None for the built-in defaults. Checked by
+        :func:`check_file_values`, as the node checks it.
     assignments : iterable of str
-        ``'component.field=value'`` overrides, applied after the file.
-    extra_names : iterable of str
-        Names that are not model parameters but are allowed in the file
-        (the node's own parameters); they are ignored here.
+        ``'component.field=value'`` overrides, applied after the file
+        (text, converted by type).
+    extra_fields : mapping, optional
+        ``{name: FieldInfo}`` of parameters that are not the model's but
+        are allowed (the node's own): checked in the file, then ignored
+        here.
     namespace : str
         The node's namespace: which sections of the file apply.
 
@@ -279,20 +341,19 @@ def load_config(params_file: Optional[str] = None,
         One line naming the first bad parameter.
 
     """
+    known = all_fields()
+    infos = dict(extra_fields or {})
+    infos.update(known)
     values: Dict[str, Any] = {}
     if params_file:
-        values.update(read_parameter_file(params_file,
-                                          namespace=namespace))
-    values.update(parse_assignments(assignments))
-    known = all_fields()
-    allowed_extra = set(extra_names)
-    model_values = {}
-    for name, value in values.items():
-        if name in known:
-            model_values[name] = value
-        elif name not in allowed_extra:
+        values.update(check_file_values(
+            read_parameter_file(params_file, namespace=namespace), infos))
+    for name, value in parse_assignments(assignments).items():
+        if name not in infos:
             raise ParameterError(name, value, 'unknown parameter')
-    return with_values(SpindleConfig(), model_values)
+        values[name] = value
+    return with_values(SpindleConfig(), {name: value for name, value
+                                         in values.items() if name in known})
 
 
 def dump_parameter_file(config: SpindleConfig,
