@@ -78,6 +78,18 @@ def test_batch_npz_paper_scenario(tmp_path):
     np.testing.assert_array_equal(data['t'], np.arange(12800) / 25600.0)
 
 
+def test_batch_shorter_than_one_sample_writes_empty_signals(tmp_path):
+    # issue 13.1: 0 samples raised IndexError (17 columns for 19 channels)
+    out = tmp_path / 'run.npz'
+    res = run_tool('batch', '--duration', '1e-5', '--npz', str(out),
+                   '--json')
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)['samples'] == 0
+    data = np.load(out)
+    assert set(data.files) == set(SIGNALS)
+    assert all(data[name].shape == (0,) for name in SIGNALS)
+
+
 def test_batch_params_file(tmp_path):
     """``--params`` reads the node's YAML format."""
     path = tmp_path / 'p.yaml'

@@ -139,7 +139,10 @@ def run_batch(model, duration, block_size=25600, progress=True,
             if stop is not None and stop():
                 break
     wall = time.perf_counter() - start
-    data = np.concatenate(chunks) if chunks else np.empty((0, 17))
+    # the block's columns are SIGNALS after t: a run shorter than one
+    # sample has none of them, but every one, empty
+    data = np.concatenate(chunks) if chunks else \
+        np.empty((0, len(SIGNALS) - 1))
     signals = {'t': np.arange(done - len(data), done) / model.rate}
     for i, name in enumerate(SIGNALS[1:]):
         signals[name] = data[:, i]
