@@ -145,13 +145,11 @@
       rb1_noise_density: 0.0  # [m/s^2/sqrt(Hz)] [0, 10] m/s^2/sqrt(Hz)
       rb1_bias: 0.0  # [m/s^2] [-1000, 1000] m/s^2
       rb1_range: 4905.0  # [m/s^2] [1, 1e+06] m/s^2
-      rb1_rate_hz: 0.0  # [Hz] [0, 200000] Hz
       rb2_location: 'rb2'  # one of 'rb1', 'rb2'
       rb2_orientation: 0.0  # [deg] [-180, 180] deg
       rb2_sensitivity_error: 0.0  # [-0.5, 0.5]
       rb2_noise_density: 0.0  # [m/s^2/sqrt(Hz)] [0, 10] m/s^2/sqrt(Hz)
       rb2_bias: 0.0  # [m/s^2] [-1000, 1000] m/s^2
       rb2_range: 4905.0  # [m/s^2] [1, 1e+06] m/s^2
-      rb2_rate_hz: 0.0  # [Hz] [0, 200000] Hz
       tacho_shaft: 'spindle'  # one of 'spindle', 'motor'
       tacho_width: 10.0  # [deg] [0.1, 180] deg

@@ -26,6 +26,7 @@ from spindle_sim_ros.messages import BlockEncoder, EncodedBlock, \
     ImuEncoder, sample_times_ns, VIBRATION_FIELDS
 from spindle_sim_ros.model import SpindleConfig, SpindleModel
 from spindle_sim_ros.model.kernel import CHANNELS
+from spindle_sim_ros.model.params import all_fields, ParameterError
 from spindle_sim_ros.model.sensors import SensorStage
 from spindle_sim_ros.pointcloud import cloud_to_array, POINTFIELD_NUMPY
 
@@ -182,3 +183,51 @@ def test_resync_marks_the_first_truth_sample(blocks):
         BlockEncoder(config).encode(block, resync=True).truth)
     assert 'resync' not in plain.dtype.names
     assert marked['resync'].tolist() == [1] + [0] * (len(block) - 1)
+
+
+def _other_value(info, config):
+    """Return a valid value of a parameter other than its default."""
+    if info.choices:
+        return [c for c in info.choices if c != info.default][0]
+    if info.type is int:
+        return info.default + 1
+    # the bound first (a 1 m/s^2 range clips, a 0.1 deg tacho is narrow),
+    # then the middle, then a quarter of the DAQ rate for a rate
+    candidates = [info.lo, 0.5 * (info.lo + info.hi)]
+    if info.units == 'Hz':
+        candidates.append(config.sensor.daq_rate_hz / 4)
+    for value in candidates:
+        if value != info.default:
+            try:
+                config.replace(**{info.name: value})
+            except ParameterError:
+                continue
+            return value
+    raise AssertionError(f'no other valid value for {info.name}')
+
+
+@pytest.fixture(scope='module')
+def turning_block():
+    """Return 0.1 s at 0.5 s into the run-up: both shafts turn > 1 rev."""
+    model = SpindleModel()
+    state = model.initial_state()
+    model.advance(state, 12800)
+    return model.advance(state, 2560)
+
+
+@pytest.mark.parametrize('name', sorted(
+    n for n in all_fields() if n.startswith('accel.')))
+def test_every_accel_parameter_changes_a_topic(turning_block, name):
+    # issue 13.6: accel.rb1_rate_hz / rb2_rate_hz were declared and
+    # changed nothing the node publishes; every sensor parameter must
+    base = SpindleConfig().replace(**{'accel.rb1_noise_density': 1e-3,
+                                      'accel.rb2_noise_density': 1e-3})
+    info = all_fields()[name]
+
+    def published(config):
+        out = BlockEncoder(config).encode(turning_block)
+        return bytes(out.vibration.data), [m for imu in out.imu
+                                           for m in imu.messages]
+
+    changed = base.replace(**{name: _other_value(info, base)})
+    assert published(changed) != published(base)

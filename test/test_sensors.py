@@ -52,12 +52,11 @@ def steady_block():
     return _RUN['block']
 
 
-@pytest.mark.parametrize('rate', [25600.0, 6400.0])
+@pytest.mark.parametrize('rate', [RATE])
 def test_noise_psd_matches_the_density(rate):
     """Welch PSD of the noise equals density^2 (one-sided) within 10 %."""
     density = 2e-3
-    sensors = SensorArray(config(rb1_noise_density=density,
-                                 rb1_rate_hz=rate))
+    sensors = SensorArray(config(rb1_noise_density=density))
     readings = np.concatenate([sensors.process(zero_block(25600, k * 25600),
                                                ('rb1',))['rb1'][1]
                                for k in range(8)])
@@ -126,19 +125,16 @@ def test_same_seed_same_samples_any_block_size():
     assert not np.array_equal(one['rb1'][1], other['rb1'][1])
 
 
-def test_lower_sensor_rate_is_on_the_global_grid():
-    """A 6400 Hz sensor reads every 4th DAQ sample, after the FIR."""
-    block = steady_block()
-    sensors = SensorArray(config(rb1_rate_hz=6400.0))
-    index, read = sensors.process(block)['rb1']
-    assert np.all(index % 4 == 0)
-    assert read.shape == (len(index), 2)
+@pytest.mark.parametrize('name', ['rb1_rate_hz', 'rb2_rate_hz'])
+def test_per_sensor_rates_are_gone(name):
+    """
+    Issue 13.6: accel.<sensor>_rate_hz changed no topic; removed.
 
-
-def test_sensor_rate_must_divide_the_daq_rate():
-    """A rate that does not divide the DAQ rate is rejected."""
-    with pytest.raises(ParameterError, match='accel.rb1_rate_hz'):
-        config(rb1_rate_hz=7000.0)
+    The sensors read at the DAQ rate (vibration), the Imu streams at
+    sensor.imu_rate_hz.
+    """
+    with pytest.raises(ParameterError, match='unknown parameter'):
+        config(**{name: 6400.0})
 
 
 @pytest.mark.parametrize('shaft', ['spindle', 'motor'])

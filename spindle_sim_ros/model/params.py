@@ -292,10 +292,6 @@ class AccelParams:
     rb1_range: float = spec(
         4905.0, 'm/s^2', 'measurement range of rb1: readings clip at '
         '+/- range (4905 = 500 g)', 1.0, 1e6, runtime=True)
-    rb1_rate_hz: float = spec(
-        0.0, 'Hz', 'sample rate of rb1 in model.sensors (0: '
-        'sensor.daq_rate_hz); a lower rate must divide the DAQ rate and is '
-        'reached through the anti-alias filter of model.daq', 0.0, 200000.0)
     rb2_location: str = spec(
         'rb2', '', 'bearing housing the rb2 accelerometer is mounted on',
         runtime=True, choices=('rb1', 'rb2'))
@@ -315,10 +311,6 @@ class AccelParams:
     rb2_range: float = spec(
         4905.0, 'm/s^2', 'measurement range of rb2: readings clip at '
         '+/- range (4905 = 500 g)', 1.0, 1e6, runtime=True)
-    rb2_rate_hz: float = spec(
-        0.0, 'Hz', 'sample rate of rb2 in model.sensors (0: '
-        'sensor.daq_rate_hz); a lower rate must divide the DAQ rate and is '
-        'reached through the anti-alias filter of model.daq', 0.0, 200000.0)
     tacho_shaft: str = spec(
         'spindle', '', 'shaft of the once-per-revolution tachometer',
         runtime=True, choices=('spindle', 'motor'))
@@ -754,13 +746,6 @@ def check_consistency(config: SpindleConfig) -> None:
                              f'the {f.gear_wheel} has {teeth} teeth '
                              f'(0 ... {teeth - 1})')
     s = config.sensor
-    for name in ('rb1', 'rb2'):
-        rate = getattr(config.accel, f'{name}_rate_hz')
-        ratio = s.daq_rate_hz / rate if rate > 0.0 else 1.0
-        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
-            raise ParameterError(f'accel.{name}_rate_hz', rate,
-                                 'must divide sensor.daq_rate_hz '
-                                 f'({s.daq_rate_hz:g}) into a whole number')
     ratio = s.daq_rate_hz / s.imu_rate_hz
     if abs(ratio - round(ratio)) > 1e-9:
         raise ParameterError('sensor.imu_rate_hz', s.imu_rate_hz,

@@ -22,13 +22,15 @@ a real sensor mounted there reads, in this order:
 1. axes: the sensor's x axis is at ``orientation`` from the bearing's x
    axis, ``a_s = R(-orientation) a``;
 2. sensitivity error: ``(1 + error) a_s``;
-3. sample rate: below the DAQ rate, the anti-alias FIR and decimation of
-   :class:`~spindle_sim_ros.model.daq.Decimator` (zero phase, so outputs
-   lie on the global sample grid, with its latency);
-4. bias and white noise of one-sided density ``noise_density``
+3. bias and white noise of one-sided density ``noise_density``
    (m/s^2/sqrt(Hz)): a standard deviation of
-   ``noise_density sqrt(rate / 2)`` per sample;
-5. range: readings clip at ``+/- range``.
+   ``noise_density sqrt(daq_rate / 2)`` per sample;
+4. range: readings clip at ``+/- range``.
+
+Every sensor reads at the DAQ rate (``sensor.daq_rate_hz``): that is what
+the ``vibration`` topic carries, one point per sample; the slower
+``accel/<sensor>`` Imu streams (``sensor.imu_rate_hz``) are anti-aliased
+and decimated from these readings by the message encoder.
 
 The noise comes from a :class:`numpy.random.Generator` per sensor, seeded
 from ``accel.seed`` (``SeedSequence(seed).spawn``), and is drawn sample by
@@ -46,7 +48,6 @@ from typing import Dict, Optional, Tuple
 
 import numpy as np
 
-from .daq import Decimator
 from .params import SpindleConfig
 from .simulator import Block
 
@@ -78,12 +79,7 @@ class Accelerometer:
                  rng: np.random.Generator):
         self.name = name
         self.rng = rng
-        self.daq_rate = config.sensor.daq_rate_hz
-        rate = getattr(config.accel, f'{name}_rate_hz')
-        self.rate = rate if rate > 0.0 else self.daq_rate
-        self._decimator = None
-        if self.rate < self.daq_rate:
-            self._decimator = Decimator(self.daq_rate, self.rate, 2)
+        self.rate = config.sensor.daq_rate_hz
         self.configure(config)
 
     def configure(self, config: SpindleConfig) -> None:
@@ -117,20 +113,16 @@ class Accelerometer:
 
         Returns
         -------
-        index : ndarray of int64, shape (k,)
+        index : ndarray of int64, shape (n,)
             Global DAQ sample index of each reading (time ``index /
-            daq_rate``); every index at the DAQ rate, every ``factor``-th
-            one (after the filter's latency) at a lower rate.
-        readings : ndarray, shape (k, 2)
+            daq_rate``): every sample of the block.
+        readings : ndarray, shape (n, 2)
             Sensor x and y readings, m/s^2, clipped to the range.
 
         """
         acc = np.column_stack([block[ch] for ch in self.channels]) \
             @ self.matrix.T
-        if self._decimator is None:
-            index = block.start_index + np.arange(len(block), dtype=np.int64)
-        else:
-            index, acc = self._decimator.process(acc)
+        index = block.start_index + np.arange(len(block), dtype=np.int64)
         noise = self.rng.standard_normal(acc.shape) * self.noise_std \
             if self.noise_density > 0.0 else 0.0
         out = np.clip(acc + self.bias + noise, -self.range, self.range)
@@ -228,11 +220,11 @@ class SensorStage:
     """
     What the node's sensor topics carry: readings at the DAQ rate, and tacho.
 
-    ``vibration`` has one point per DAQ sample for every sensor, so the
-    sensors read at the DAQ rate here, and the ``accel/<sensor>`` Imu
-    streams are decimated from these readings (``sensor.imu_rate_hz``,
-    anti-aliased by the message encoder). ``truth`` keeps the model's exact
-    values: the stage never changes a block.
+    ``vibration`` has one point per DAQ sample for every sensor, and the
+    ``accel/<sensor>`` Imu streams are decimated from these readings
+    (``sensor.imu_rate_hz``, anti-aliased by the message encoder).
+    ``truth`` keeps the model's exact values: the stage never changes a
+    block.
 
     Parameters
     ----------
@@ -242,9 +234,7 @@ class SensorStage:
     """
 
     def __init__(self, config: SpindleConfig):
-        daq_rate = config.replace(**{f'accel.{s}_rate_hz': 0.0
-                                     for s in SENSOR_NAMES})
-        self.sensors = SensorArray(daq_rate)
+        self.sensors = SensorArray(config)
 
     def configure(self, config: SpindleConfig) -> None:
         """Apply runtime ``accel.*`` changes (the noise streams go on)."""
