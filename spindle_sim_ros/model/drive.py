@@ -16,8 +16,9 @@
 Motor, load and cutting laws: paper eq. 16-22.
 
 Plain functions of scalars, written so that numba compiles them unchanged
-(:mod:`spindle_sim_ros.model.kernel` calls them once per integration step)
-and numpy-vectorised callers can use them too.
+(:mod:`spindle_sim_ros.model.kernel` calls them once per integration step,
+compiled with its ``FASTMATH`` flags: a NaN stays a NaN) and
+numpy-vectorised callers can use them too.
 """
 
 import math

@@ -811,6 +811,18 @@ transmission_error = transmission_error_py
 rotor_bar_factor = rotor_bar_factor_py
 
 
+#: LLVM fast-math flags of the compiled kernels: every flag of numba's
+#: fastmath=True except nnan and ninf. Those two let LLVM assume no value
+#: is ever NaN or infinite, so a comparison with a NaN may fold to either
+#: answer (raised_step(nan) gave 0.0, not nan) and a diverging state can
+#: come out finite; SpindleModel.advance detects a divergence by the NaN
+#: and Inf it leaves in the state and the output, so they must propagate.
+#: The leaf functions get the same flags explicitly: numba would otherwise
+#: compile them with the caller's (flag inheritance), and their cache does
+#: not record the flags it was compiled with.
+FASTMATH = frozenset({'nsz', 'arcp', 'contract', 'afn', 'reassoc'})
+
+
 def _compile():
     """
     Return numba-compiled copies of the kernels.
@@ -827,13 +839,15 @@ def _compile():
         # the qualified name keys numba's cache: one per variant
         clone.__qualname__ = fn.__qualname__ + suffix
         clone.__module__ = fn.__module__
-        return numba.njit(cache=True, nogil=True, fastmath=True)(clone)
+        return numba.njit(cache=True, nogil=True, fastmath=set(FASTMATH))(
+            clone)
 
     for name, fn in (('motor_torque', motor_torque),
                      ('load_torque', load_torque),
                      ('mesh_stiffness', mesh_stiffness)):
         # leaf functions keep their own module's namespace
-        namespace[name] = numba.njit(cache=True, nogil=True)(fn)
+        namespace[name] = numba.njit(cache=True, nogil=True,
+                                     fastmath=set(FASTMATH))(fn)
     for name, fn in (('drive_torques', drive_torques_py),
                      ('elastic_force', elastic_force_py),
                      ('block_product', block_product_py),
