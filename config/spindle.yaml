@@ -14,142 +14,142 @@
     scenario: ''
     motor:
       poles: 4  # [2, 24]
-      supply_frequency: 50.0  # [Hz] [1, 400] Hz
-      rated_torque: 10.0  # [N m] [0.1, 1000] N m
+      supply_frequency: 50.0  # [1, 400] Hz
+      rated_torque: 10.0  # [0.1, 1000] N m
       breakdown_ratio: 3.2  # [1, 10]
       breakdown_slip: 0.315  # [0.01, 0.99]
       a: 1.711  # [0, 100]
       b: 1.316  # [0, 100]
-      equivalent_inertia: 0.02559  # [kg m^2] (1e-05, 10] kg m^2
+      equivalent_inertia: 0.02559  # (1e-05, 10] kg m^2
     load:
-      pump_coefficient: 0.003538  # [N m s^2/rad^2] [0, 1] N m s^2/rad^2
-      torque: 0.0  # [N m] [0, 200] N m
-      reversal_speed: 0.5  # [rad/s] (0.001, 100] rad/s
+      pump_coefficient: 0.003538  # [0, 1] N m s^2/rad^2
+      torque: 0.0  # [0, 200] N m
+      reversal_speed: 0.5  # (0.001, 100] rad/s
     gear:
       z1: 20  # [5, 400]
       z2: 40  # [5, 400]
-      m1: 0.6  # [kg] [0.001, 1000] kg
-      m2: 2.5  # [kg] [0.001, 1000] kg
-      j11: 0.0009181  # [kg m^2] [1e-07, 10] kg m^2
-      j12: 0.00026  # [kg m^2] [1e-07, 10] kg m^2
-      j21: 0.0045  # [kg m^2] [1e-07, 10] kg m^2
-      j22: 0.0045  # [kg m^2] [1e-07, 10] kg m^2
-      base_radius_pinion: 0.05  # [m] [0.001, 1] m
-      base_radius_wheel: 0.11  # [m] [0.001, 2] m
-      module: 0.003  # [m] [0.0001, 0.1] m
-      pressure_angle: 20.0  # [deg] [5, 45] deg
-      width: 0.023  # [m] [0.001, 1] m
+      m1: 0.6  # [0.001, 1000] kg
+      m2: 2.5  # [0.001, 1000] kg
+      j11: 0.0009181  # [1e-07, 10] kg m^2
+      j12: 0.00026  # [1e-07, 10] kg m^2
+      j21: 0.0045  # [1e-07, 10] kg m^2
+      j22: 0.0045  # [1e-07, 10] kg m^2
+      base_radius_pinion: 0.05  # [0.001, 1] m
+      base_radius_wheel: 0.11  # [0.001, 2] m
+      module: 0.003  # [0.0001, 0.1] m
+      pressure_angle: 20.0  # [5, 45] deg
+      width: 0.023  # [0.001, 1] m
       contact_ratio: 1.6  # (1, 2]
     mesh:
-      stiffness_single: 5263000.0  # [N/m] [10000, 1e+11] N/m
-      stiffness_double: 13650000.0  # [N/m] [10000, 1e+11] N/m
+      stiffness_single: 5263000.0  # [10000, 1e+11] N/m
+      stiffness_double: 13650000.0  # [10000, 1e+11] N/m
       transition_fraction: 0.05  # [0.001, 0.2]
     shaft:
-      kt1: 100000.0  # [N m/rad] [100, 1e+09] N m/rad
-      kt2: 100000.0  # [N m/rad] [100, 1e+09] N m/rad
+      kt1: 100000.0  # [100, 1e+09] N m/rad
+      kt2: 100000.0  # [100, 1e+09] N m/rad
     bearing:
       n_balls: 9  # [3, 64]
-      ball_diameter: 0.009525  # [m] [0.0001, 0.2] m
-      pitch_diameter: 0.046  # [m] [0.001, 2] m
-      contact_angle: 0.0  # [deg] [0, 45] deg
-      hertz_constant_rb1: 56310000000.0  # [N/m^1.5] [1e+07, 1e+13] N/m^1.5
-      hertz_constant_rb2: 132600000000.0  # [N/m^1.5] [1e+07, 1e+13] N/m^1.5
-      clearance_rb1: 2.901e-06  # [m] [-5e-05, 5e-05] m
-      clearance_rb2: 1.728e-06  # [m] [-5e-05, 5e-05] m
-      static_load: 200.0  # [N] [1, 1e+06] N
+      ball_diameter: 0.009525  # [0.0001, 0.2] m
+      pitch_diameter: 0.046  # [0.001, 2] m
+      contact_angle: 0.0  # [0, 45] deg
+      hertz_constant_rb1: 56310000000.0  # [1e+07, 1e+13] N/m^1.5
+      hertz_constant_rb2: 132600000000.0  # [1e+07, 1e+13] N/m^1.5
+      clearance_rb1: 2.901e-06  # [-5e-05, 5e-05] m
+      clearance_rb2: 1.728e-06  # [-5e-05, 5e-05] m
+      static_load: 200.0  # [1, 1e+06] N
     damping:
       ratio: 0.07  # [0, 0.5]
-      reference_frequency: 1000.0  # [Hz] [1, 100000] Hz
+      reference_frequency: 1000.0  # [1, 100000] Hz
     cutting:
       enabled: false  # bool
-      kt: 800.0  # [N] [0, 1e+06] N
-      kn: 300.0  # [N] [0, 1e+06] N
-      chip_thickness: 0.0002  # [m] [0, 0.005] m
-      width: 0.002  # [m] [0, 0.05] m
-      tool_radius: 0.01  # [m] [0.0001, 0.5] m
+      kt: 800.0  # [0, 1e+06] N
+      kn: 300.0  # [0, 1e+06] N
+      chip_thickness: 0.0002  # [0, 0.005] m
+      width: 0.002  # [0, 0.05] m
+      tool_radius: 0.01  # [0.0001, 0.5] m
     integrator:
       oversampling: 4  # [1, 64]
       iterations: 2  # [1, 10]
     sensor:
-      daq_rate_hz: 25600.0  # [Hz] [1000, 200000] Hz
-      imu_rate_hz: 1600.0  # [Hz] [10, 25600] Hz
+      daq_rate_hz: 25600.0  # [1000, 200000] Hz
+      imu_rate_hz: 1600.0  # [10, 25600] Hz
     fault:
       gear_kind: 'none'  # one of 'none', 'crack', 'pit'
       gear_wheel: 'pinion'  # one of 'pinion', 'wheel'
       gear_tooth: 0  # [0, 399]
       gear_severity: 0.3  # [0, 1]
-      gear_onset: 0.0  # [s] [0, 1e+06] s
-      gear_growth_rate: 0.0  # [1/s] [0, 10] 1/s
+      gear_onset: 0.0  # [0, 1e+06] s
+      gear_growth_rate: 0.0  # [0, 10] 1/s
       gear_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
       gear_failure_threshold: 1.0  # [1e-06, 1]
       bearing_kind: 'none'  # one of 'none', 'outer', 'inner', 'ball'
       bearing_location: 'rb1'  # one of 'rb1', 'rb2'
-      bearing_depth: 5.0e-06  # [m] [0, 0.001] m
-      bearing_width: 0.001  # [m] (1e-05, 0.02] m
-      bearing_angle: 0.0  # [deg] [-180, 180] deg
-      bearing_onset: 0.0  # [s] [0, 1e+06] s
-      bearing_growth_rate: 0.0  # [m/s] [0, 0.001] m/s
+      bearing_depth: 5.0e-06  # [0, 0.001] m
+      bearing_width: 0.001  # (1e-05, 0.02] m
+      bearing_angle: 0.0  # [-180, 180] deg
+      bearing_onset: 0.0  # [0, 1e+06] s
+      bearing_growth_rate: 0.0  # [0, 0.001] m/s
       bearing_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
-      bearing_failure_threshold: 0.001  # [m] [1e-09, 0.01] m
-      unbalance_motor: 0.0  # [kg m] [0, 0.1] kg m
-      unbalance_motor_phase: 0.0  # [deg] [-180, 180] deg
-      unbalance_spindle: 0.0  # [kg m] [0, 0.1] kg m
-      unbalance_spindle_phase: 0.0  # [deg] [-180, 180] deg
-      unbalance_onset: 0.0  # [s] [0, 1e+06] s
-      unbalance_growth_rate: 0.0  # [1/s] [0, 10] 1/s
+      bearing_failure_threshold: 0.001  # [1e-09, 0.01] m
+      unbalance_motor: 0.0  # [0, 0.1] kg m
+      unbalance_motor_phase: 0.0  # [-180, 180] deg
+      unbalance_spindle: 0.0  # [0, 0.1] kg m
+      unbalance_spindle_phase: 0.0  # [-180, 180] deg
+      unbalance_onset: 0.0  # [0, 1e+06] s
+      unbalance_growth_rate: 0.0  # [0, 10] 1/s
       unbalance_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
       unbalance_failure_factor: 10.0  # [1, 1000]
-      misalignment_offset: 0.0  # [m] [0, 0.005] m
-      misalignment_offset_angle: 0.0  # [deg] [-180, 180] deg
-      misalignment_angle: 0.0  # [deg] [0, 15] deg
-      misalignment_radius: 0.02  # [m] (0.001, 0.5] m
-      misalignment_stiffness: 200.0  # [N m/rad] [0, 1e+06] N m/rad
-      misalignment_onset: 0.0  # [s] [0, 1e+06] s
-      misalignment_growth_rate: 0.0  # [1/s] [0, 10] 1/s
+      misalignment_offset: 0.0  # [0, 0.005] m
+      misalignment_offset_angle: 0.0  # [-180, 180] deg
+      misalignment_angle: 0.0  # [0, 15] deg
+      misalignment_radius: 0.02  # (0.001, 0.5] m
+      misalignment_stiffness: 200.0  # [0, 1e+06] N m/rad
+      misalignment_onset: 0.0  # [0, 1e+06] s
+      misalignment_growth_rate: 0.0  # [0, 10] 1/s
       misalignment_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
       misalignment_failure_factor: 10.0  # [1, 1000]
       looseness_location: 'none'  # one of 'none', 'rb1', 'rb2'
-      looseness_clearance: 5.0e-05  # [m] [0, 0.002] m
-      looseness_mass: 2.0  # [kg] [0.05, 100] kg
-      looseness_preload: 10.0  # [N] [0, 10000] N
-      looseness_contact_stiffness: 1000000000.0  # [N/m] [1e+06, 1e+10] N/m
+      looseness_clearance: 5.0e-05  # [0, 0.002] m
+      looseness_mass: 2.0  # [0.05, 100] kg
+      looseness_preload: 10.0  # [0, 10000] N
+      looseness_contact_stiffness: 1000000000.0  # [1e+06, 1e+10] N/m
       looseness_contact_damping: 0.2  # [0, 1]
-      looseness_onset: 0.0  # [s] [0, 1e+06] s
-      looseness_growth_rate: 0.0  # [m/s] [0, 0.001] m/s
+      looseness_onset: 0.0  # [0, 1e+06] s
+      looseness_growth_rate: 0.0  # [0, 0.001] m/s
       looseness_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
-      looseness_failure_threshold: 0.002  # [m] [1e-09, 0.01] m
-      eccentricity_pinion: 0.0  # [m] [0, 0.001] m
-      eccentricity_pinion_phase: 0.0  # [deg] [-180, 180] deg
-      eccentricity_wheel: 0.0  # [m] [0, 0.001] m
-      eccentricity_wheel_phase: 0.0  # [deg] [-180, 180] deg
-      eccentricity_onset: 0.0  # [s] [0, 1e+06] s
-      eccentricity_growth_rate: 0.0  # [1/s] [0, 10] 1/s
+      looseness_failure_threshold: 0.002  # [1e-09, 0.01] m
+      eccentricity_pinion: 0.0  # [0, 0.001] m
+      eccentricity_pinion_phase: 0.0  # [-180, 180] deg
+      eccentricity_wheel: 0.0  # [0, 0.001] m
+      eccentricity_wheel_phase: 0.0  # [-180, 180] deg
+      eccentricity_onset: 0.0  # [0, 1e+06] s
+      eccentricity_growth_rate: 0.0  # [0, 10] 1/s
       eccentricity_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
       eccentricity_failure_factor: 10.0  # [1, 1000]
-      wear_depth: 0.0  # [m] [0, 0.001] m
-      wear_onset: 0.0  # [s] [0, 1e+06] s
-      wear_growth_rate: 0.0  # [m/s] [0, 0.001] m/s
+      wear_depth: 0.0  # [0, 0.001] m
+      wear_onset: 0.0  # [0, 1e+06] s
+      wear_growth_rate: 0.0  # [0, 0.001] m/s
       wear_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
-      wear_failure_threshold: 0.001  # [m] [1e-09, 0.01] m
+      wear_failure_threshold: 0.001  # [1e-09, 0.01] m
       rotor_bar_pulsation: 0.0  # [0, 0.5]
       growth_exponent: 2.0  # (1, 10]
-      rotor_bar_onset: 0.0  # [s] [0, 1e+06] s
-      rotor_bar_growth_rate: 0.0  # [1/s] [0, 1] 1/s
+      rotor_bar_onset: 0.0  # [0, 1e+06] s
+      rotor_bar_growth_rate: 0.0  # [0, 1] 1/s
       rotor_bar_growth_law: 'linear'  # one of 'linear', 'exponential', 'paris'
       rotor_bar_failure_threshold: 0.5  # [0.0001, 0.5]
     accel:
       seed: 0  # [0, 2.14748e+09]
       rb1_location: 'rb1'  # one of 'rb1', 'rb2'
-      rb1_orientation: 0.0  # [deg] [-180, 180] deg
+      rb1_orientation: 0.0  # [-180, 180] deg
       rb1_sensitivity_error: 0.0  # [-0.5, 0.5]
-      rb1_noise_density: 0.0  # [m/s^2/sqrt(Hz)] [0, 10] m/s^2/sqrt(Hz)
-      rb1_bias: 0.0  # [m/s^2] [-1000, 1000] m/s^2
-      rb1_range: 4905.0  # [m/s^2] [1, 1e+06] m/s^2
+      rb1_noise_density: 0.0  # [0, 10] m/s^2/sqrt(Hz)
+      rb1_bias: 0.0  # [-1000, 1000] m/s^2
+      rb1_range: 4905.0  # [1, 1e+06] m/s^2
       rb2_location: 'rb2'  # one of 'rb1', 'rb2'
-      rb2_orientation: 0.0  # [deg] [-180, 180] deg
+      rb2_orientation: 0.0  # [-180, 180] deg
       rb2_sensitivity_error: 0.0  # [-0.5, 0.5]
-      rb2_noise_density: 0.0  # [m/s^2/sqrt(Hz)] [0, 10] m/s^2/sqrt(Hz)
-      rb2_bias: 0.0  # [m/s^2] [-1000, 1000] m/s^2
-      rb2_range: 4905.0  # [m/s^2] [1, 1e+06] m/s^2
+      rb2_noise_density: 0.0  # [0, 10] m/s^2/sqrt(Hz)
+      rb2_bias: 0.0  # [-1000, 1000] m/s^2
+      rb2_range: 4905.0  # [1, 1e+06] m/s^2
       tacho_shaft: 'spindle'  # one of 'spindle', 'motor'
-      tacho_width: 10.0  # [deg] [0.1, 180] deg
+      tacho_width: 10.0  # [0.1, 180] deg

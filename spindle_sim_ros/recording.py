@@ -468,13 +468,19 @@ def read_truth(path: str, topic: Optional[str] = None
     chunks.sort(key=lambda c: c[0])
     if not chunks:
         return {name: np.zeros(0) for name in SIGNALS}
+    # every field of any message: the node adds ``resync`` to the one
+    # truth message after a resynchronisation (which may be the first);
+    # where a message lacks a field it reads 0 (no marker)
+    names = list(dict.fromkeys(name for _, rec in chunks
+                               for name in rec.dtype.names))
     out = {}
-    for name in chunks[0][1].dtype.names:
+    for name in names:
         if name == 't':
             out['t'] = np.concatenate([s + rec['t'] for s, rec in chunks])
         else:
-            out[name] = np.concatenate([rec[name].astype(np.float64)
-                                        for _, rec in chunks])
+            out[name] = np.concatenate([
+                rec[name].astype(np.float64) if name in rec.dtype.names
+                else np.zeros(len(rec)) for _, rec in chunks])
     return out
 
 

@@ -194,3 +194,36 @@ def test_node_and_tools_check_a_parameter_file_alike(tmp_path, body, ok):
         load_config(str(path), extra_fields=node_fields())
     assert str(tool_err.value) in str(node_err.value)
     assert '\n' not in str(node_err.value)
+
+
+def test_generated_comments_give_each_unit_once():
+    # issue 13.9: '# [Hz] [1, 400] Hz'
+    text = _gen_config().generate()
+    infos = all_fields()
+    checked = 0
+    for line in text.splitlines():
+        key, _, comment = line.partition('  # ')
+        if not comment:
+            continue
+        checked += 1
+        units = {i.units for i in infos.values() if i.units and
+                 i.name.endswith('.' + key.strip().split(':')[0])}
+        for unit in units:
+            assert comment.count(unit) <= 1, line
+        assert '[' + comment.split(' ')[-1] + ']' not in comment, line
+    assert checked == len(infos)
+    assert '      supply_frequency: 50.0  # [1, 400] Hz' in text.splitlines()
+
+
+@pytest.mark.parametrize('value', ["it's", 'a "quote"', 'x: y # z',
+                                   ' padded ', 'two\nlines', 'tab\tx',
+                                   'back\\slash', 'caf\u00e9', ''])
+def test_string_values_survive_the_generated_file(tmp_path, value):
+    # quotes were fixed on main (fec40f8); a line break still folded to a
+    # space in the single-quoted scalar
+    from spindle_sim_ros.model.config_io import dump_parameter_file
+    path = tmp_path / 'p.yaml'
+    path.write_text(dump_parameter_file(SpindleConfig(),
+                                        extra={'hardware_id': value}),
+                    encoding='utf-8')
+    assert read_parameter_file(str(path))['hardware_id'] == value

@@ -22,7 +22,7 @@ import pytest
 from spindle_sim_ros.model import ParameterError, SpindleConfig, SpindleModel
 from spindle_sim_ros.model.config_io import dump_parameter_file, \
     load_config, read_parameter_file
-from spindle_sim_ros.model.params import all_fields, COMPONENTS, \
+from spindle_sim_ros.model.params import all_fields, coerce, COMPONENTS, \
     dataclass_fields, spec
 from spindle_sim_ros.node_params import node_fields, NodeParams
 
@@ -133,3 +133,22 @@ def test_node_and_model_fields_are_built_by_one_function():
     assert info.choices == ('a', 'b') and info.range_text() == "one of 'a', 'b'"
     assert node_fields() == {i.name: i for i in dataclass_fields(NodeParams)}
     assert all_fields()['accel.tacho_shaft'].choices == ('spindle', 'motor')
+
+
+@pytest.mark.parametrize('name, text, expected', [
+    ('motor.supply_frequency', ' 45 ', 45.0),
+    ('motor.supply_frequency', '4.5e1', 45.0),
+    ('gear.z1', '24', 24),
+    ('gear.z1', '24.0', 24),
+])
+def test_coerce_converts_text_as_numbers(name, text, expected):
+    """``--set`` text and numbers convert alike (issue 13.9: one branch)."""
+    info = all_fields()[name]
+    assert coerce(info, text) == expected == coerce(info, float(text))
+    assert type(coerce(info, text)) is info.type
+
+
+@pytest.mark.parametrize('text', ['24.5', 'abc', 'nan', '1e400', ''])
+def test_coerce_refuses_bad_text_for_an_integer(text):
+    with pytest.raises(ParameterError, match='gear.z1'):
+        coerce(all_fields()['gear.z1'], text)

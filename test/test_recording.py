@@ -246,6 +246,43 @@ def test_fast_paths_equal_rosbags_write_and_rclpy(tmp_path, monkeypatch):
         assert a == b, a[:2]
 
 
+@pytest.mark.parametrize('marked', [0, 2])
+def test_read_truth_takes_a_resync_marker_anywhere(tmp_path, marked):
+    """
+    Issue 13.9: read_truth took the field names from the first message.
+
+    The node adds ``resync`` to the one truth message after a
+    resynchronisation; a bag whose first truth message had it failed
+    (KeyError for every later message), a later one lost the marker.
+    """
+    from spindle_sim_ros import recording
+    from spindle_sim_ros.cli.batch import run_batch
+    from spindle_sim_ros.model import SpindleModel
+
+    model = SpindleModel()
+    path = str(tmp_path / 'bag')
+    rec = recording.BagRecorder(path, model.config)
+    encode, calls = rec.encoder.encode, []
+
+    def encode_marking(block, config=None, resync=False):
+        # what the node's encoder does at the block after a resync
+        calls.append(block.start_index)
+        return encode(block, config, resync=len(calls) - 1 == marked)
+
+    rec.encoder.encode = encode_marking
+    with rec:
+        run_batch(model, 0.2, block_size=1024, progress=False,
+                  sink=rec.write_block, keep=False)
+    truth = read_truth(path)
+    n = int(round(0.2 * 25600))
+    assert set(truth) == set(SIGNALS) | {'resync'}
+    assert all(len(v) == n for v in truth.values())
+    assert np.flatnonzero(truth['resync']).tolist() == [calls[marked]]
+    # stamp (whole ns) + offset: exact to float64 rounding
+    np.testing.assert_allclose(truth['t'], np.arange(n) / 25600.0,
+                               rtol=0, atol=1e-15)
+
+
 def test_fault_labels_follow_a_fault_scenario(tmp_path):
     """A scenario's fault event shows up on fault_labels (latched topic)."""
     from pathlib import Path

@@ -21,6 +21,7 @@ dotted keys, ``motor.poles: 4``. The same file is read by the node (through
 rclpy's ``--params-file``) and by the command-line tools (here).
 """
 
+import json
 import math
 import re
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Tuple
@@ -371,9 +372,13 @@ def dump_parameter_file(config: SpindleConfig,
         if comp != current:
             lines.append(f'    {comp}:')
             current = comp
-        unit = f' [{info.units}]' if info.units else ''
-        lines.append(f'      {fname}: {_yaml_value(value)}  #{unit} '
-                     f'{info.range_text()}'.rstrip())
+        # a number's range carries its unit ('[1, 400] Hz'); a text or
+        # switch has none, so its unit (if any) goes first
+        range_text = info.range_text()
+        unit = f'[{info.units}] ' if info.units and \
+            not range_text.endswith(f' {info.units}') else ''
+        lines.append(f'      {fname}: {_yaml_value(value)}  # {unit}'
+                     f'{range_text}'.rstrip())
     return '\n'.join(lines) + '\n'
 
 
@@ -391,6 +396,10 @@ def _yaml_value(value: Any) -> str:
             mantissa += '.0'
         return mantissa + e + exponent
     if isinstance(value, str):
-        # single-quoted YAML: a quote is written twice
-        return "'" + value.replace("'", "''") + "'"
+        if value.isprintable():
+            # single-quoted YAML: a quote is written twice
+            return "'" + value.replace("'", "''") + "'"
+        # a line break folds to a space in a single-quoted scalar: written
+        # double-quoted with escapes (JSON's are YAML's)
+        return json.dumps(value, ensure_ascii=False)
     return str(value)

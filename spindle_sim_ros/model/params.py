@@ -698,10 +698,8 @@ def coerce(info: FieldInfo, value: Any) -> Any:
         raise ParameterError(info.name, value,
                              f'expected a number in {info.range_text()}')
     try:
-        if isinstance(value, str):
-            number = float(value)
-        else:
-            number = float(value)
+        # text from the command line converts as numbers do
+        number = float(value)
     except (TypeError, ValueError):
         raise ParameterError(info.name, value,
                              f'expected a number in {info.range_text()}'
