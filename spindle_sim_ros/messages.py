@@ -52,7 +52,7 @@ from .model import Block, SpindleConfig
 from .model.daq import Decimator
 from .model.kernel import CHANNELS
 from .model.sensors import SENSOR_NAMES, SensorStage
-from .pointcloud import pointfield_datatype
+from .pointcloud import cloud_to_array, pointfield_datatype
 
 #: truth channels stored as float64: the angles grow without bound, and
 #: float32 would lose 0.03 rad after an hour at 1440 rpm
@@ -69,6 +69,11 @@ VIBRATION_FIELDS: Tuple[Tuple[str, type], ...] = (
     + (('tacho', np.float32),))
 
 Message = Union[object, bytes]
+
+#: a PointCloud2's points as a numpy structured array: the one decoder,
+#: :func:`spindle_sim_ros.pointcloud.cloud_to_array`, by the name the
+#: README gives it
+decode_cloud = cloud_to_array
 
 
 # -- time ----------------------------------------------------------------

@@ -98,6 +98,12 @@ def test_vibration_cloud_round_trip(blocks):
     assert set(np.unique(pts['tacho'])) <= {0.0, 1.0}
 
 
+def test_decode_cloud_is_the_one_decoder():
+    from spindle_sim_ros import messages, recording
+    assert messages.decode_cloud is cloud_to_array
+    assert recording.cloud_to_array is cloud_to_array
+
+
 def test_pointfield_table_is_the_message_definition():
     # the one datatype table (pointcloud.py has no ROS import) against
     # sensor_msgs/PointField's own constants
