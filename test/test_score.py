@@ -37,7 +37,7 @@ from spindle_sim_ros.detections import detection_array, DetectionError, \
 
 
 def label(name, kind, location, onset, freq, severity, **extra):
-    """Return one label as fault_topics.current_labels gives it."""
+    """Return one label as fault_labels.current_labels gives it."""
     return dict(name=name, kind=kind, location=location, onset=onset,
                 characteristic_frequency_hz=freq, severity=severity,
                 severity_units='', **extra)

@@ -196,7 +196,7 @@ def expand(doc: Any, source: str = '<sweep>') -> List[RunSpec]:
     try:
         base = load_config(_path(doc.get('params'), base_dir)
                            if doc.get('params') else None,
-                           extra_names=_node_names())
+                           extra_fields=_node_fields())
     except ParameterError as err:
         raise bad(str(err)) from None
     fixed = _assignments(doc.get('fixed') or {}, 'fixed', bad)
@@ -238,9 +238,9 @@ def expand(doc: Any, source: str = '<sweep>') -> List[RunSpec]:
     return runs
 
 
-def _node_names():
-    from ..node_params import NODE_DEFAULTS
-    return tuple(NODE_DEFAULTS)
+def _node_fields():
+    from ..node_params import node_fields
+    return node_fields()
 
 
 def _path(value, base_dir):
