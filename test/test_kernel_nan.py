@@ -32,12 +32,14 @@ FAULTY = SpindleConfig().replace(**{'fault.gear_kind': 'pit',
 
 def compiled(name):
     """Return the compiled helper the compiled kernel calls."""
-    return kernel.advance.py_func.__globals__[name]
+    return kernel.consistent_state.py_func.__globals__[name]
 
 
 def test_compiled_kernels_may_not_assume_finite_values():
     # fastmath=True includes nnan and ninf: LLVM may then assume no NaN
-    for fn in (kernel.advance, kernel.consistent_state,
+    # kernel.advance picks one of two compiled variants (faults or not)
+    for fn in (kernel._advance_faults, kernel._advance_healthy,
+               kernel.consistent_state,
                compiled('raised_step'), compiled('spall_force'),
                compiled('mesh_stiffness'), compiled('motor_torque')):
         flags = set(fn.targetoptions['fastmath'])
