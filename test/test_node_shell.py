@@ -194,11 +194,11 @@ def test_an_error_while_encoding_is_caught_and_the_block_redone(
         encode = run.node.encoder.encode
         calls = [0]
 
-        def failing(block, config=None):
+        def failing(block, config=None, resync=False):
             calls[0] += 1
             if calls[0] == 10:
                 raise RuntimeError('encoder failure (test)')
-            return encode(block, config)
+            return encode(block, config, resync)
         monkeypatch.setattr(run.node.encoder, 'encode', failing)
         run.spin(lambda: run.sim_time() > 1.0 and any(
             d[0] == 2 and 'encoder failure' in d[1]
