@@ -33,7 +33,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
-from spindle_sim_ros.fault_topics import label_speed
+from spindle_sim_ros.fault_labels import label_speed
 from spindle_sim_ros.messages import decode_cloud
 from spindle_sim_ros.model import SpindleConfig
 from spindle_sim_ros.model.faults import shaft_frequency
