@@ -33,6 +33,8 @@ setup(
             glob('config/scenarios/*.yaml')),
         ('share/' + package_name + '/config/sweeps',
             glob('config/sweeps/*.yaml')),
+        ('share/' + package_name + '/config/presets',
+            glob('config/presets/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     install_requires=['setuptools'],

@@ -22,7 +22,9 @@ rtol 1e-10 and a looser 1e-6) on the same equations
 the figures as JSON. Each figure is the median of ``--repeat`` runs; the
 machine's CPU speed varies from run to run, so the spread is printed too.
 
-Usage: ``python bench/bench_model.py [--duration 4] [--repeat 5] [--json]``
+Usage: ``python bench/bench_model.py [--duration 4] [--repeat 5] [--json]
+[--params config/presets/physical.yaml]`` (``--params``: the Newmark runs
+use that parameter file, e.g. the physical preset).
 """
 
 import argparse
@@ -36,6 +38,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 
 from spindle_sim_ros.model import Commands, SpindleModel  # noqa: E402
 from spindle_sim_ros.model import kernel  # noqa: E402
+from spindle_sim_ros.model.config_io import load_config  # noqa: E402
 from spindle_sim_ros.model.reference import reference_rhs  # noqa: E402
 
 
@@ -45,8 +48,8 @@ def pin_one_core():
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
 
 
-def time_newmark(duration, repeat):
-    model = SpindleModel()
+def time_newmark(duration, repeat, params=None):
+    model = SpindleModel(load_config(params))
     model.advance(model.initial_state(), 10)  # compile / load the cache
     rates = []
     for _ in range(repeat):
@@ -77,9 +80,11 @@ def main():
                         help='simulated seconds for solve_ivp (slow)')
     parser.add_argument('--repeat', type=int, default=5)
     parser.add_argument('--json', action='store_true')
+    parser.add_argument('--params', metavar='FILE',
+                        help='parameter file for the Newmark runs')
     args = parser.parse_args()
     pin_one_core()
-    newmark = time_newmark(args.duration, args.repeat)
+    newmark = time_newmark(args.duration, args.repeat, args.params)
     ivp_tight, nfev_tight = time_solve_ivp(args.ivp_duration, 1e-10)
     ivp_loose, nfev_loose = time_solve_ivp(args.ivp_duration, 1e-6)
     model = SpindleModel()
@@ -91,6 +96,7 @@ def main():
         'newmark_real_time_factor_max': max(newmark),
         'newmark_runs': len(newmark),
         'newmark_sim_seconds_per_run': args.duration,
+        'newmark_params': args.params or 'defaults',
         'solve_ivp_dop853_rtol1e-10_real_time_factor': ivp_tight,
         'solve_ivp_dop853_rtol1e-10_nfev': nfev_tight,
         'solve_ivp_dop853_rtol1e-6_real_time_factor': ivp_loose,

@@ -153,3 +153,42 @@
       rb2_range: 4905.0  # [1, 1e+06] m/s^2
       tacho_shaft: 'spindle'  # one of 'spindle', 'motor'
       tacho_width: 10.0  # [0.1, 180] deg
+    housing:
+      enabled: false  # bool
+      rb1_frequency: 3500.0  # [100, 20000] Hz
+      rb1_damping: 0.03  # [0.001, 0.5]
+      rb1_mass_ratio: 1.0  # [0.01, 1000]
+      rb2_frequency: 5000.0  # [100, 20000] Hz
+      rb2_damping: 0.03  # [0.001, 0.5]
+      rb2_mass_ratio: 1.0  # [0.01, 1000]
+    chain:
+      rb1_mount: 'ideal'  # one of 'ideal', 'stud', 'magnet'
+      rb1_mount_frequency: 0.0  # [0, 100000] Hz
+      rb1_mount_damping: 0.03  # [0.005, 0.5]
+      rb1_cross_axis: 0.0  # [0, 0.2]
+      rb1_drift: 0.0  # [0, 10] m/s^2/sqrt(s)
+      rb1_highpass_hz: 0.0  # [0, 100] Hz
+      rb1_adc_bits: 0  # [0, 32]
+      rb2_mount: 'ideal'  # one of 'ideal', 'stud', 'magnet'
+      rb2_mount_frequency: 0.0  # [0, 100000] Hz
+      rb2_mount_damping: 0.03  # [0.005, 0.5]
+      rb2_cross_axis: 0.0  # [0, 0.2]
+      rb2_drift: 0.0  # [0, 10] m/s^2/sqrt(s)
+      rb2_highpass_hz: 0.0  # [0, 100] Hz
+      rb2_adc_bits: 0  # [0, 32]
+      fault_kind: 'none'  # one of 'none', 'loose_mount', 'cable_break', 'intermittent', 'saturation'
+      fault_sensor: 'rb1'  # one of 'rb1', 'rb2'
+      fault_onset: 0.0  # [0, 1e+06] s
+      fault_loose_frequency: 1500.0  # [100, 20000] Hz
+      fault_saturation_level: 0.05  # [0.0001, 1]
+      fault_dropout_rate: 20.0  # [0.01, 1000] 1/s
+      fault_dropout_duration: 0.002  # [1e-05, 1] s
+    plant:
+      enabled: false  # bool
+      seed: 0  # [0, 2.14748e+09]
+      load_noise: 0.0  # [0, 100] N m
+      load_noise_corner: 10.0  # [0.1, 40] Hz
+      slip: 0.0  # [0, 0.1]
+      slip_std: 0.0  # [0, 0.05]
+      slip_corner: 2.0  # [0.1, 40] Hz
+      floor_force: 0.0  # [0, 1] N/sqrt(Hz)

@@ -357,13 +357,17 @@ def load_config(params_file: Optional[str] = None,
                                          in values.items() if name in known})
 
 
+DEFAULT_HEADER = (
+    '# spindle_sim_ros parameters: every model parameter with its',
+    '# default. Units and ranges: doc/interface.md, or the parameter',
+    '# descriptors (ros2 param describe /spindle_sim <name>).')
+
+
 def dump_parameter_file(config: SpindleConfig,
-                        extra: Optional[Dict[str, Any]] = None) -> str:
+                        extra: Optional[Dict[str, Any]] = None,
+                        header: Iterable[str] = DEFAULT_HEADER) -> str:
     """Return the text of a parameter file holding every value of config."""
-    lines = ['# spindle_sim_ros parameters: every model parameter with its',
-             '# default. Units and ranges: doc/interface.md, or the parameter',
-             '# descriptors (ros2 param describe /spindle_sim <name>).',
-             '/**:', '  ros__parameters:']
+    lines = list(header) + ['/**:', '  ros__parameters:']
     for name, value in (extra or {}).items():
         lines.append(f'    {name}: {_yaml_value(value)}')
     current = None

@@ -52,6 +52,7 @@ import numpy as np
 from . import growth, kernel
 from .bearing import ball_angles, linearised_stiffness, static_deflection
 from .params import SpindleConfig
+from .sensor_faults import sensor_fault_labels
 
 #: absolute DAQ sample grid on which a growing fault's size is updated
 #: (10 ms at 25.6 kHz: a block split costs microseconds)
@@ -500,7 +501,8 @@ def active_faults(config: SpindleConfig, t: float,
     Returns
     -------
     list of dict
-        One dict per active fault: ``name`` ('gear' or 'bearing'),
+        One dict per active fault: ``name`` ('gear', 'bearing' or
+        'sensor', see :func:`.sensor_faults.sensor_fault_labels`),
         ``kind``, ``location`` ('pinion'/'wheel' or 'rb1'/'rb2'),
         ``severity`` (gear: fraction of the tooth pair's stiffness lost;
         bearing: spall depth, m), ``severity_units``, ``onset`` (s),
@@ -543,6 +545,8 @@ def active_faults(config: SpindleConfig, t: float,
             'characteristic_frequency_hz': freqs[key],
             'frequencies_hz': freqs, 'details': life(config, 'bearing', t)})
     out.extend(shaft_fault_labels(config, t, motor_speed))
+    # sensor faults (issue 9) are labelled like machine faults
+    out.extend(sensor_fault_labels(config, t))
     return out
 
 

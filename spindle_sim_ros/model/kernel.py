@@ -61,7 +61,11 @@ except ImportError:  # pragma: no cover - numba is a declared dependency
 # parameter vector layout
 (P_DT, P_NOVER, P_ITER, P_Z1, P_KS, P_KD, P_EPS, P_TRANS, P_BETA, P_RHO,
  P_JEQ, P_TB, P_SB, P_A, P_B, P_H1, P_REV, P_RB1, P_RB2) = range(19)
-N_PARAMS = 19
+# housing transmission path (:mod:`.housing`): on flag, then mass,
+# damping, stiffness and inverse Newmark stiffness of the housing SDOF
+# under rb1 x, rb1 y, rb2 x, rb2 y
+P_H_ON, P_H = 19, 20
+N_PARAMS = 36
 # command vector layout
 (C_MOTOR_ON, C_OMEGA_SYNC, C_EXTRA_TORQUE, C_FORCE_X, C_FORCE_Y) = range(5)
 N_COMMANDS = 5
@@ -77,7 +81,11 @@ X_GEAR_LOSS, X_SPALL = 30, 31
 X_HS, X_HV, X_HA = 32, 33, 34
 # the angle of the stator field (faults: broken rotor bar), rad
 X_FIELD = 35
-N_STATE = 36
+# the housing transmission path (physical: :mod:`.housing`):
+# displacements, velocities and accelerations of the housings under rb1 x,
+# rb1 y, rb2 x, rb2 y, zero while the path is off
+X_HP, X_HPV, X_HPA = 36, 40, 44
+N_STATE = 48
 
 # K0 couples only these pairs of DOFs (shaft torsion, bearing x-y), so K0
 # and the Newmark matrix a0 M + s K0 are block diagonal in 2x2 blocks
@@ -88,6 +96,10 @@ CHANNELS = ('motor_speed', 'spindle_speed', 'motor_angle', 'spindle_angle',
             'transmission_error', 'rb1_x', 'rb1_y', 'rb2_x', 'rb2_y',
             'rb1_ax', 'rb1_ay', 'rb2_ax', 'rb2_ay',
             'gear_fault_stiffness_loss', 'spall_force')
+# rb*_ax/ay are the accelerations where the accelerometers sit: the shaft's
+# bearing DOFs (the paper), or the housings when the housing path is on
+#: bearing DOFs under the housing DOFs (rb1 x, rb1 y, rb2 x, rb2 y)
+HOUSING_DOFS = (1, 2, 5, 6)
 N_CHANNELS = len(CHANNELS)
 #: SI units of each channel (datasets store them with the data); a name
 #: missing here has no unit recorded
@@ -121,7 +133,10 @@ CHANNEL_UNITS = {
 (F_TE_ON, F_ECC1, F_ECC1_PH, F_ECC2, F_ECC2_PH, F_WEAR) = range(44, 50)
 # broken rotor bar: relative torque pulsation, pole pairs
 (F_BRB_ON, F_BRB_AMP, F_BRB_PP) = range(50, 53)
-N_FAULT = 53
+# cage phase offset, rad: the plant's random bearing slip (:mod:`.plant`)
+# changes F_CAGE and keeps the cage angle continuous through it
+F_CAGE_PHASE = 53
+N_FAULT = 54
 # bearing spall kinds (F_BRG_KIND)
 SPALL_OUTER, SPALL_INNER, SPALL_BALL = 1, 2, 3
 
@@ -242,7 +257,7 @@ def spall_force_py(u, phi, fp, force):
     dx = u[dof] + fp[F_OFF_X]
     dy = u[dof + 1] + fp[F_OFF_Y]
     shaft = fp[F_SHAFT] * phi
-    cage = fp[F_CAGE] * shaft
+    cage = fp[F_CAGE] * shaft + fp[F_CAGE_PHASE]
     n_balls = int(fp[F_NBALLS])
     kind = int(fp[F_BRG_KIND])
     width = fp[F_WIDTH]
@@ -455,6 +470,62 @@ def housing_solve_py(rhs, a, ke, b0, cf, clr, a1):
     return (rhs - ke * clr - sb) / (a + ke)
 
 
+def housing_forces_py(u, v, beta, kb, spall_dof, fb):
+    """
+    Return the forces the shaft puts on the four housing DOFs, N.
+
+    The reaction of each linearised bearing, ``K_b u + beta K_b u'``
+    (``kb`` = K0's bearing entries k11, k12, k22, k55, k56, k66 as
+    scalars), less the spall force the shaft receives (the balls that
+    lose their load unload the housing too). The housing is driven by
+    this blocked force and does not feed back (see :mod:`.housing`).
+    """
+    # rb1 x, y on DOFs 1, 2; rb2 x, y on 5, 6 (HOUSING_DOFS)
+    y1 = u[1] + beta * v[1]
+    y2 = u[2] + beta * v[2]
+    y5 = u[5] + beta * v[5]
+    y6 = u[6] + beta * v[6]
+    f0 = kb[0] * y1 + kb[1] * y2
+    f1 = kb[1] * y1 + kb[2] * y2
+    f2 = kb[3] * y5 + kb[4] * y6
+    f3 = kb[4] * y5 + kb[5] * y6
+    if spall_dof == 1:
+        f0 -= fb[0]
+        f1 -= fb[1]
+    elif spall_dof == 5:
+        f2 -= fb[0]
+        f3 -= fb[1]
+    return f0, f1, f2, f3
+
+
+def housing_update_py(p, i, f, xi, vi, ai, dt, a0, a1, a2):
+    """
+    Return housing DOF ``i``'s (x, x', x'') one step on (Newmark, as u).
+
+    ``m x'' + c x' + k x = F(t)`` with F from :func:`housing_forces_py` at
+    the end of the step, average acceleration like the shaft, so the
+    housing keeps the integrator's second order; ``p[P_H + 4 i + 3]``
+    holds the inverse of the effective stiffness ``a0 m + a1 c + k``, and
+    ``a0, a1, a2`` are the step's Newmark constants (``advance_py``).
+    Scalars in and out: the state stays in registers of the step loop.
+    """
+    j = P_H + 4 * i
+    xn = (f + p[j] * (a0 * xi + a2 * vi + ai)
+          + p[j + 1] * (a1 * xi + vi)) * p[j + 3]
+    an = a0 * (xn - xi) - a2 * vi - ai
+    return xn, vi + 0.5 * dt * (ai + an), an
+
+
+def housing_consistent_py(p, u, v, k0, spall_dof, fb, x):
+    """Set the housing accelerations from their equations of motion."""
+    kb = (k0[1, 1], k0[1, 2], k0[2, 2], k0[5, 5], k0[5, 6], k0[6, 6])
+    f = housing_forces(u, v, p[P_BETA], kb, spall_dof, fb)
+    for i in range(4):
+        j = P_H + 4 * i
+        x[X_HPA + i] = (f[i] - p[j + 1] * x[X_HPV + i]
+                        - p[j + 2] * x[X_HP + i]) / p[j]
+
+
 def drive_torques_py(omega, p, cmd):
     """Return (motor torque, load torque) at a motor speed, N m."""
     cm = 0.0
@@ -513,8 +584,9 @@ def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x, fp):
     f = np.zeros(8)
     elastic_force(cm, tl, cmd, r, mr_over_jr, f)
     x[X_SPALL] = 0.0
+    fb = np.zeros(2)
+    dof = -10
     if fp[F_BRG_ON] > 0.5:
-        fb = np.zeros(2)
         x[X_SPALL] = spall_force(x[X_U:X_U + 8], x[X_PHI], fp, fb)
         dof = int(fp[F_BRG_DOF])
         f[dof] += fb[0]
@@ -525,6 +597,9 @@ def consistent_state_py(p, cmd, mass, k0, g, r, mr_over_jr, x, fp):
         e = ke * transmission_error(x[X_PHI], p, fp)
         for i in range(8):
             f[i] += e * g[i]
+    if p[P_H_ON] > 0.5:
+        housing_consistent(p, x[X_U:X_U + 8], x[X_V:X_V + 8], k0, dof, fb,
+                           x)
     beta = p[P_BETA]
     if fp[F_LOOSE_ON] > 0.5:
         # the bearing spring along the loose direction ends on the housing
@@ -623,6 +698,13 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
     et[ld + 1] = ty
     zt = np.zeros(8)
     fb = np.zeros(2)
+    housing_on = p[P_H_ON] > 0.5
+    # the housing sees the spall force only while a spall is on
+    h_dof = dof if brg_on else -10
+    kb = (k0[1, 1], k0[1, 2], k0[2, 2], k0[5, 5], k0[5, 6], k0[6, 6])
+    hx0, hx1, hx2, hx3 = x[X_HP], x[X_HP + 1], x[X_HP + 2], x[X_HP + 3]
+    hv0, hv1, hv2, hv3 = x[X_HPV], x[X_HPV + 1], x[X_HPV + 2], x[X_HPV + 3]
+    ha0, ha1, ha2, ha3 = x[X_HPA], x[X_HPA + 1], x[X_HPA + 2], x[X_HPA + 3]
     u_pred = np.zeros(8)
     f = np.zeros(8)
     y = np.zeros(8)
@@ -647,10 +729,16 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
         out[k, 10] = u[2]
         out[k, 11] = u[5]
         out[k, 12] = u[6]
-        out[k, 13] = acc[1]
-        out[k, 14] = acc[2]
-        out[k, 15] = acc[5]
-        out[k, 16] = acc[6]
+        if housing_on:
+            out[k, 13] = ha0
+            out[k, 14] = ha1
+            out[k, 15] = ha2
+            out[k, 16] = ha3
+        else:
+            out[k, 13] = acc[1]
+            out[k, 14] = acc[2]
+            out[k, 15] = acc[5]
+            out[k, 16] = acc[6]
         out[k, 17] = gear_loss
         out[k, 18] = spall
         # rigid rotation, eq. 22, over one sample interval h: linear
@@ -775,6 +863,16 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
                 v[i] += 0.5 * dt * (acc[i] + an)
                 u[i] = un
                 acc[i] = an
+            if housing_on:
+                f0, f1, f2, f3 = housing_forces(u, v, beta, kb, h_dof, fb)
+                hx0, hv0, ha0 = housing_update(p, 0, f0, hx0, hv0, ha0, dt,
+                                               a0, a1, a2)
+                hx1, hv1, ha1 = housing_update(p, 1, f1, hx1, hv1, ha1, dt,
+                                               a0, a1, a2)
+                hx2, hv2, ha2 = housing_update(p, 2, f2, hx2, hv2, ha2, dt,
+                                               a0, a1, a2)
+                hx3, hv3, ha3 = housing_update(p, 3, f3, hx3, hv3, ha3, dt,
+                                               a0, a1, a2)
         om = om0 + 0.5 * h * (al0 + al_new)
         al = al_new
     x[X_PHI] = phi
@@ -793,6 +891,9 @@ def advance_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w, gw,
         x[X_U + i] = u[i]
         x[X_V + i] = v[i]
         x[X_A + i] = acc[i]
+    x[X_HP], x[X_HP + 1], x[X_HP + 2], x[X_HP + 3] = hx0, hx1, hx2, hx3
+    x[X_HPV], x[X_HPV + 1], x[X_HPV + 2], x[X_HPV + 3] = hv0, hv1, hv2, hv3
+    x[X_HPA], x[X_HPA + 1], x[X_HPA + 2], x[X_HPA + 3] = ha0, ha1, ha2, ha3
 
 
 # Plain-Python twins: the module-level names the *_py kernels call.
@@ -809,6 +910,9 @@ contact_force = contact_force_py
 housing_solve = housing_solve_py
 transmission_error = transmission_error_py
 rotor_bar_factor = rotor_bar_factor_py
+housing_forces = housing_forces_py
+housing_update = housing_update_py
+housing_consistent = housing_consistent_py
 
 
 #: LLVM fast-math flags of the compiled kernels: every flag of numba's
@@ -833,14 +937,14 @@ def _compile():
     """
     namespace = dict(globals())
 
-    def jit(fn, space=namespace, suffix=''):
+    def jit(fn, space=namespace, suffix='', inline='never'):
         clone = types.FunctionType(fn.__code__, space, fn.__name__,
                                    fn.__defaults__, fn.__closure__)
         # the qualified name keys numba's cache: one per variant
         clone.__qualname__ = fn.__qualname__ + suffix
         clone.__module__ = fn.__module__
-        return numba.njit(cache=True, nogil=True, fastmath=set(FASTMATH))(
-            clone)
+        return numba.njit(cache=True, nogil=True, fastmath=set(FASTMATH),
+                          inline=inline)(clone)
 
     for name, fn in (('motor_torque', motor_torque),
                      ('load_torque', load_torque),
@@ -860,8 +964,15 @@ def _compile():
                      ('contact_force', contact_force_py),
                      ('housing_solve', housing_solve_py),
                      ('transmission_error', transmission_error_py),
-                     ('rotor_bar_factor', rotor_bar_factor_py)):
+                     ('rotor_bar_factor', rotor_bar_factor_py),
+                     ('housing_consistent', housing_consistent_py)):
         namespace[name] = jit(fn)
+    # the housing path's per-step helpers are inlined into the step loop
+    # (a call per housing DOF and step cost a third of the step); the path
+    # is outside the fault branch, so both variants below carry it
+    for name, fn in (('housing_forces', housing_forces_py),
+                     ('housing_update', housing_update_py)):
+        namespace[name] = jit(fn, inline='always')
     # numba freezes a global as a constant: with WITH_FAULTS False the
     # fault branch is compiled out, so the healthy step costs what it did
     # before any fault existed, whatever the faults add

@@ -320,6 +320,149 @@ class AccelParams:
         runtime=True)
 
 
+@dataclass(frozen=True)
+class HousingParams:
+    """
+    Housing transmission path (:mod:`.housing`): bearing force to sensor.
+
+    Off by default: the accelerometers then read the shaft's bearing DOFs,
+    as in the paper. On, each bearing's accelerometers sit on a housing
+    oscillator (one per axis) driven by that bearing's force.
+    """
+
+    enabled: bool = spec(
+        False, '', 'measure on the housings (rb*_ax/ay become housing '
+        'accelerations) instead of the shaft DOFs')
+    rb1_frequency: float = spec(
+        3500.0, 'Hz', 'resonance of the rb1 housing at the sensor',
+        100.0, 20000.0)
+    rb1_damping: float = spec(0.03, '', 'damping ratio of the rb1 housing '
+                              'resonance', 0.001, 0.5)
+    rb1_mass_ratio: float = spec(
+        1.0, '', 'modal mass of the rb1 housing over the pinion-side mass '
+        'gear.m1', 0.01, 1000.0)
+    rb2_frequency: float = spec(
+        5000.0, 'Hz', 'resonance of the rb2 housing at the sensor',
+        100.0, 20000.0)
+    rb2_damping: float = spec(0.03, '', 'damping ratio of the rb2 housing '
+                              'resonance', 0.001, 0.5)
+    rb2_mass_ratio: float = spec(
+        1.0, '', 'modal mass of the rb2 housing over the wheel-side mass '
+        'gear.m2', 0.01, 1000.0)
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """
+    Plant realism (:mod:`.plant`): load noise, bearing slip, noise floor.
+
+    Off by default (the paper's perfectly periodic machine); each random
+    process comes from ``plant.seed``, so a run repeats exactly.
+    """
+
+    enabled: bool = spec(False, '', 'add the random load, slip and floor')
+    seed: int = spec(0, '', 'seed of the plant processes (numpy '
+                     'Generator)', 0, 2 ** 31 - 1)
+    load_noise: float = spec(
+        0.0, 'N m', 'RMS of the random load torque on the spindle: '
+        'first-order low-pass noise (Lorentzian spectrum) with corner '
+        'load_noise_corner; the motor speed follows it through the slip '
+        'of eq. 19', 0.0, 100.0)
+    load_noise_corner: float = spec(10.0, 'Hz', 'corner of the load noise '
+                                    'spectrum', 0.1, 40.0)
+    slip: float = spec(
+        0.0, '', 'mean bearing slip: the cage turns (1 - slip) times its '
+        'kinematic speed', 0.0, 0.1)
+    slip_std: float = spec(
+        0.0, '', 'standard deviation of the slip about its mean, '
+        'first-order low-pass noise with corner slip_corner (impact-to-'
+        'impact jitter)', 0.0, 0.05)
+    slip_corner: float = spec(2.0, 'Hz', 'corner of the slip spectrum',
+                              0.1, 40.0)
+    floor_force: float = spec(
+        0.0, 'N/sqrt(Hz)', 'white random force density on every housing '
+        'axis (flow, other machines): a broadband floor shaped by the '
+        'housing resonances; needs housing.enabled', 0.0, 1.0)
+
+
+MOUNT_KINDS = ('ideal', 'stud', 'magnet')
+SENSOR_FAULT_KINDS = ('none', 'loose_mount', 'cable_break', 'intermittent',
+                      'saturation')
+
+
+@dataclass(frozen=True)
+class ChainParams:
+    """
+    Vibration-grade accelerometer chain (:class:`.sensors.VibrationChain`).
+
+    Per sensor, on top of ``accel.*``: mounting resonance, cross-axis
+    sensitivity, bias drift, the IEPE coupling high-pass and ADC
+    quantisation; and one sensor fault slot. The defaults are neutral (an
+    ideal mount, no high-pass, no drift, no quantisation, no fault).
+    """
+
+    rb1_mount: str = spec(
+        'ideal', '', "mounting of rb1: 'stud' (resonance ~25 kHz), 'magnet' "
+        "(~7-10 kHz) or 'ideal' (none)", choices=MOUNT_KINDS)
+    rb1_mount_frequency: float = spec(
+        0.0, 'Hz', 'mounted resonance of rb1 (0: 25 kHz for a stud, 8 kHz '
+        'for a magnet); resonances above 0.45 of the sample rate are '
+        'outside the record and left out', 0.0, 100000.0)
+    rb1_mount_damping: float = spec(0.03, '', 'damping ratio of the rb1 '
+                                    'mounted resonance', 0.005, 0.5)
+    rb1_cross_axis: float = spec(
+        0.0, '', 'cross-axis sensitivity of rb1: each axis reads this '
+        'fraction of the other axis', 0.0, 0.2)
+    rb1_drift: float = spec(
+        0.0, 'm/s^2/sqrt(s)', 'bias drift of rb1: random walk of this '
+        'density', 0.0, 10.0)
+    rb1_highpass_hz: float = spec(
+        0.0, 'Hz', 'IEPE coupling high-pass corner of rb1 (first order; '
+        '0: DC coupled)', 0.0, 100.0)
+    rb1_adc_bits: int = spec(
+        0, '', 'ADC resolution of rb1 over +/- accel.rb1_range (0: no '
+        'quantisation)', 0, 32)
+    rb2_mount: str = spec(
+        'ideal', '', "mounting of rb2: 'stud', 'magnet' or 'ideal'",
+        choices=MOUNT_KINDS)
+    rb2_mount_frequency: float = spec(
+        0.0, 'Hz', 'mounted resonance of rb2 (0: typical of the mount)',
+        0.0, 100000.0)
+    rb2_mount_damping: float = spec(0.03, '', 'damping ratio of the rb2 '
+                                    'mounted resonance', 0.005, 0.5)
+    rb2_cross_axis: float = spec(0.0, '', 'cross-axis sensitivity of rb2',
+                                 0.0, 0.2)
+    rb2_drift: float = spec(0.0, 'm/s^2/sqrt(s)', 'bias drift of rb2 '
+                            '(random walk density)', 0.0, 10.0)
+    rb2_highpass_hz: float = spec(0.0, 'Hz', 'IEPE coupling high-pass '
+                                  'corner of rb2 (0: DC coupled)', 0.0,
+                                  100.0)
+    rb2_adc_bits: int = spec(0, '', 'ADC resolution of rb2 over +/- '
+                             'accel.rb2_range (0: no quantisation)', 0, 32)
+    fault_kind: str = spec(
+        'none', '', "sensor fault: 'loose_mount' (the mounted resonance "
+        "drops to fault_loose_frequency), 'cable_break' (reads 0 from the "
+        "onset), 'intermittent' (random dropouts to 0), 'saturation' (the "
+        'amplifier clips at fault_saturation_level x range)', runtime=True,
+        choices=SENSOR_FAULT_KINDS)
+    fault_sensor: str = spec('rb1', '', 'sensor with the fault',
+                             runtime=True, choices=('rb1', 'rb2'))
+    fault_onset: float = spec(0.0, 's', 'time from which the sensor fault '
+                              'is present', 0.0, 1e6, runtime=True)
+    fault_loose_frequency: float = spec(
+        1500.0, 'Hz', 'mounted resonance of a loose sensor', 100.0,
+        20000.0, runtime=True)
+    fault_saturation_level: float = spec(
+        0.05, '', 'clipping level of a saturating sensor, fraction of its '
+        'range', 1e-4, 1.0, runtime=True)
+    fault_dropout_rate: float = spec(
+        20.0, '1/s', 'mean rate of the dropouts of an intermittent contact',
+        0.01, 1000.0, runtime=True)
+    fault_dropout_duration: float = spec(
+        2e-3, 's', 'duration of each dropout of an intermittent contact',
+        1e-5, 1.0, runtime=True)
+
+
 GEAR_FAULT_KINDS = ('none', 'crack', 'pit')
 BEARING_FAULT_KINDS = ('none', 'outer', 'inner', 'ball')
 
@@ -568,6 +711,9 @@ COMPONENTS: Dict[str, type] = {
     'sensor': SensorParams,
     'fault': FaultParams,
     'accel': AccelParams,
+    'housing': HousingParams,
+    'chain': ChainParams,
+    'plant': PlantParams,
 }
 
 
@@ -587,6 +733,9 @@ class SpindleConfig:
     sensor: SensorParams = field(default_factory=SensorParams)
     fault: FaultParams = field(default_factory=FaultParams)
     accel: AccelParams = field(default_factory=AccelParams)
+    housing: HousingParams = field(default_factory=HousingParams)
+    chain: ChainParams = field(default_factory=ChainParams)
+    plant: PlantParams = field(default_factory=PlantParams)
 
     def __post_init__(self):
         for comp in COMPONENTS:

@@ -32,6 +32,11 @@ the ``vibration`` topic carries, one point per sample; the slower
 ``accel/<sensor>`` Imu streams (``sensor.imu_rate_hz``) are anti-aliased
 and decimated from these readings by the message encoder.
 
+With any ``chain.*`` stage or a sensor fault set, a
+:class:`VibrationChain` adds the mounted resonance and cross-axis
+sensitivity after step 2, and bias drift, the IEPE high-pass, the sensor
+faults and ADC quantisation after step 5.
+
 The noise comes from a :class:`numpy.random.Generator` per sensor, seeded
 from ``accel.seed`` (``SeedSequence(seed).spawn``), and is drawn sample by
 sample in order, so a run repeats exactly and does not depend on how it
@@ -76,10 +81,15 @@ class Accelerometer:
     """
 
     def __init__(self, name: str, config: SpindleConfig,
-                 rng: np.random.Generator):
+                 rng: np.random.Generator,
+                 chain_seed: Optional[np.random.SeedSequence] = None):
         self.name = name
         self.rng = rng
         self.rate = config.sensor.daq_rate_hz
+        self.daq_rate = self.rate
+        # the vibration-grade chain (issue 9), only once a stage is set
+        self.chain = None
+        self._chain_seed = chain_seed or np.random.SeedSequence()
         self.configure(config)
 
     def configure(self, config: SpindleConfig) -> None:
@@ -96,6 +106,11 @@ class Accelerometer:
         self.noise_density = get('noise_density')
         self.bias = get('bias')
         self.range = get('range')
+        if self.chain is not None:
+            self.chain.configure(config)
+        elif VibrationChain.active(config, self.name):
+            self.chain = VibrationChain(self.name, config, self.daq_rate,
+                                        self.rate, self._chain_seed)
 
     @property
     def noise_std(self) -> float:
@@ -122,10 +137,14 @@ class Accelerometer:
         """
         acc = np.column_stack([block[ch] for ch in self.channels]) \
             @ self.matrix.T
+        if self.chain is not None:
+            acc = self.chain.mechanical(block.start_index, acc)
         index = block.start_index + np.arange(len(block), dtype=np.int64)
         noise = self.rng.standard_normal(acc.shape) * self.noise_std \
             if self.noise_density > 0.0 else 0.0
         out = np.clip(acc + self.bias + noise, -self.range, self.range)
+        if self.chain is not None:
+            out = self.chain.electrical(index, out)
         return index, out
 
 
@@ -195,11 +214,14 @@ class SensorArray:
     """
 
     def __init__(self, config: SpindleConfig):
-        seeds = np.random.SeedSequence(config.accel.seed).spawn(
-            len(SENSOR_NAMES))
+        n = len(SENSOR_NAMES)
+        # children n ... 2n - 1 feed the chains' drift and dropouts, so the
+        # noise streams (children 0 ... n - 1) stay what they were
+        seeds = np.random.SeedSequence(config.accel.seed).spawn(2 * n)
         self.sensors: Dict[str, Accelerometer] = {
-            name: Accelerometer(name, config, np.random.default_rng(seq))
-            for name, seq in zip(SENSOR_NAMES, seeds)}
+            name: Accelerometer(name, config, np.random.default_rng(seq),
+                                chain)
+            for name, seq, chain in zip(SENSOR_NAMES, seeds[:n], seeds[n:])}
         self.tacho = Tachometer(config)
 
     def configure(self, config: SpindleConfig) -> None:
@@ -257,3 +279,196 @@ class SensorStage:
         for k, (_, values) in enumerate(self.sensors.process(block).values()):
             readings[:, 2 * k:2 * k + 2] = values
         return readings, self.sensors.tacho.process(block)
+
+
+# -- vibration-grade chain (issue 9): mount, cross-axis, drift, IEPE
+# high-pass, ADC; sensor faults ------------------------------------------
+
+#: typical mounted resonances, Hz (IEPE accelerometer data sheets and
+#: mounting guides: stud 25-30 kHz, magnet 7-10 kHz)
+MOUNT_FREQUENCY = {'stud': 25000.0, 'magnet': 8000.0}
+#: resonances above this fraction of the sample rate are left out: the
+#: bilinear transform cannot place them inside the record's band
+MAX_MOUNT_FRACTION = 0.45
+
+
+def mount_sos(freq_hz: float, damping: float, rate: float) -> np.ndarray:
+    """
+    Return the digital mounted-resonance filter (second-order sections).
+
+    The base-excited mount's transmissibility, ``(1 + 2 zeta s / w) /
+    (1 + 2 zeta s / w + s^2 / w^2)``, by the bilinear transform prewarped
+    at ``w`` so the resonance stays at ``freq_hz``.
+    """
+    import scipy.signal
+    w = 2.0 * rate * math.tan(math.pi * freq_hz / rate)
+    b, a = scipy.signal.bilinear([2.0 * damping / w, 1.0],
+                                 [1.0 / w ** 2, 2.0 * damping / w, 1.0],
+                                 fs=rate)
+    return scipy.signal.tf2sos(b, a)
+
+
+class VibrationChain:
+    """
+    The signal chain of one IEPE accelerometer and its DAQ channel.
+
+    Applied by :class:`Accelerometer` around its own stages:
+
+    - :meth:`mechanical` (at the DAQ rate, sensor axes, before the
+      decimation): the mounted resonance (:func:`mount_sos`; a loose
+      mount moves it to ``chain.fault_loose_frequency`` from the onset)
+      and the cross-axis sensitivity ``a_x + c a_y``, ``a_y + c a_x``;
+    - :meth:`electrical` (at the sensor rate, after noise, bias and the
+      sensor's range): bias drift (random walk), the IEPE coupling
+      high-pass (first-order Butterworth, scipy.signal), the sensor faults
+      (saturation clips at a fraction of the range, a cable break reads
+      0, an intermittent contact drops to 0 for ``fault_dropout_duration``
+      at random times, Poisson with ``fault_dropout_rate``), and the ADC:
+      readings clip at +/- range and are quantised to
+      ``2 range / 2^bits``.
+
+    Filter states and the random streams carry over from block to block,
+    so the output does not depend on how a run is cut into blocks.
+
+    Parameters
+    ----------
+    name : str
+        ``'rb1'`` or ``'rb2'``.
+    config : SpindleConfig
+        Configuration (``chain.*``, ``accel.<name>_range``).
+    daq_rate, rate : float
+        DAQ rate (mechanical stage) and the sensor's rate, Hz.
+    seed : numpy.random.SeedSequence
+        Seeds the drift and the dropouts, two streams apart from each
+        other and from the noise, so neither depends on the block cut.
+
+    """
+
+    def __init__(self, name: str, config: SpindleConfig, daq_rate: float,
+                 rate: float, seed: np.random.SeedSequence):
+        import scipy.signal
+        self.name = name
+        self.daq_rate = daq_rate
+        self.rate = rate
+        self.rng_drift, self.rng_dropout = (
+            np.random.default_rng(s) for s in seed.spawn(2))
+        get = lambda f: getattr(config.chain, f'{name}_{f}')  # noqa: E731
+        mount = get('mount')
+        freq = get('mount_frequency') or MOUNT_FREQUENCY.get(mount, 0.0)
+        self.damping = get('mount_damping')
+        self.mount = None
+        if mount != 'ideal' and freq < MAX_MOUNT_FRACTION * daq_rate:
+            self.mount = mount_sos(freq, self.damping, daq_rate)
+        self.cross = get('cross_axis')
+        self.drift_std = get('drift') / math.sqrt(rate)
+        self.highpass = None
+        if get('highpass_hz') > 0.0:
+            self.highpass = scipy.signal.butter(
+                1, get('highpass_hz'), 'highpass', fs=rate, output='sos')
+        self.bits = get('adc_bits')
+        self._zi_mount = None
+        self._zi_hp = None
+        self._drift = np.zeros(2)
+        self._dropout_until = -1.0
+        self._next_dropout = None
+        self.configure(config)
+
+    @staticmethod
+    def active(config: SpindleConfig, name: str) -> bool:
+        """Return True when any chain stage or a sensor fault is set."""
+        c = config.chain
+        get = lambda f: getattr(c, f'{name}_{f}')  # noqa: E731
+        return (get('mount') != 'ideal' or get('cross_axis') > 0.0
+                or get('drift') > 0.0 or get('highpass_hz') > 0.0
+                or get('adc_bits') > 0 or c.fault_kind != 'none')
+
+    def configure(self, config: SpindleConfig) -> None:
+        """Take the runtime parameters: the sensor fault slot, the range."""
+        self.config = config
+        self.range = getattr(config.accel, f'{self.name}_range')
+        c = config.chain
+        self.fault = c.fault_kind if c.fault_sensor == self.name else 'none'
+        self.onset = c.fault_onset
+        self.loose = None
+        if self.fault == 'loose_mount':
+            self.loose = mount_sos(
+                min(c.fault_loose_frequency,
+                    MAX_MOUNT_FRACTION * self.daq_rate), self.damping,
+                self.daq_rate)
+
+    def _filter(self, sos, x, zi_name):
+        import scipy.signal
+        zi = getattr(self, zi_name)
+        if zi is None or zi.shape[0] != sos.shape[0]:
+            # start from rest: the stages see the signal from t = 0
+            zi = np.zeros((sos.shape[0], 2, x.shape[1]))
+        y, zi = scipy.signal.sosfilt(sos, x, axis=0, zi=zi)
+        setattr(self, zi_name, zi)
+        return y
+
+    def mechanical(self, start_index: int, acc: np.ndarray) -> np.ndarray:
+        """Return the acceleration the sensing element feels, (n, 2)."""
+        if self.mount is not None or self.loose is not None:
+            n = len(acc)
+            split = n
+            if self.loose is not None:
+                split = int(np.clip(math.ceil(self.onset * self.daq_rate)
+                                    - start_index, 0, n))
+            parts = []
+            if split > 0 and self.mount is not None:
+                parts.append(self._filter(self.mount, acc[:split],
+                                          '_zi_mount'))
+            elif split > 0:
+                parts.append(acc[:split])
+            if split < n:
+                parts.append(self._filter(self.loose, acc[split:],
+                                          '_zi_mount'))
+            acc = np.concatenate(parts) if len(parts) > 1 else parts[0]
+        if self.cross > 0.0:
+            acc = acc + self.cross * acc[:, ::-1]
+        return acc
+
+    def _dropouts(self, t: np.ndarray) -> np.ndarray:
+        """Return the mask of samples lost to an intermittent contact."""
+        c = self.config.chain
+        # a dropout that runs on from the previous block
+        lost = t < self._dropout_until
+        if self._next_dropout is None:
+            self._next_dropout = self.onset + self.rng_dropout.exponential(
+                1.0 / c.fault_dropout_rate)
+        end = t[-1] if len(t) else 0.0
+        while True:
+            lo = self._next_dropout
+            if lo > end:
+                break
+            self._dropout_until = lo + c.fault_dropout_duration
+            self._next_dropout = self._dropout_until + \
+                self.rng_dropout.exponential(1.0 / c.fault_dropout_rate)
+            lost |= (t >= lo) & (t < self._dropout_until)
+        return lost & (t >= self.onset)
+
+    def electrical(self, index: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Return the DAQ readings of the sensor's output, (k, 2)."""
+        if self.drift_std > 0.0:
+            steps = self.rng_drift.standard_normal(out.shape) \
+                * self.drift_std
+            walk = self._drift + np.cumsum(steps, axis=0)
+            self._drift = walk[-1].copy() if len(walk) else self._drift
+            out = out + walk
+        if self.highpass is not None:
+            out = self._filter(self.highpass, out, '_zi_hp')
+        t = index / self.daq_rate
+        if self.fault != 'none':
+            on = t >= self.onset
+            if self.fault == 'saturation':
+                level = self.config.chain.fault_saturation_level * self.range
+                out = np.where(on[:, None], np.clip(out, -level, level), out)
+            elif self.fault == 'cable_break':
+                out = np.where(on[:, None], 0.0, out)
+            elif self.fault == 'intermittent':
+                out = np.where(self._dropouts(t)[:, None], 0.0, out)
+        out = np.clip(out, -self.range, self.range)
+        if self.bits > 0:
+            step = 2.0 * self.range / 2 ** self.bits
+            out = step * np.round(out / step)
+        return out

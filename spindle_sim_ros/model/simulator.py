@@ -34,7 +34,9 @@ import scipy.linalg
 from . import kernel
 from .drive import cutting_forces, motor_torque, synchronous_speed
 from .faults import FaultSchedule
+from .housing import housing_parameters
 from .params import ParameterError, SpindleConfig
+from .plant import PlantNoise, PlantState
 from .structure import build_structure, Structure
 
 SIGNALS = ('t',) + kernel.CHANNELS
@@ -115,6 +117,8 @@ class SpindleState:
         The command vector the accelerations in ``x`` are consistent with.
     faults : ndarray or None
         The fault vector (``kernel.F_*``) they are consistent with.
+    plant : PlantState or None
+        The plant processes (:mod:`.plant`), None while they are off.
 
     """
 
@@ -122,6 +126,7 @@ class SpindleState:
     x: np.ndarray = field(default_factory=lambda: np.zeros(kernel.N_STATE))
     commands: Optional[np.ndarray] = None
     faults: Optional[np.ndarray] = None
+    plant: Optional[PlantState] = None
 
     def copy(self) -> 'SpindleState':
         """Return an independent copy."""
@@ -129,7 +134,9 @@ class SpindleState:
                             None if self.commands is None
                             else self.commands.copy(),
                             None if self.faults is None
-                            else self.faults.copy())
+                            else self.faults.copy(),
+                            None if self.plant is None
+                            else self.plant.copy())
 
     @property
     def motor_speed(self) -> float:
@@ -209,6 +216,7 @@ class SpindleModel:
         self._check_step()
         self.params = self._parameter_vector()
         self.faults = FaultSchedule(self.config, self.structure)
+        self.plant = PlantNoise(self.config)
         self._prepare_solver()
 
     # -- construction ------------------------------------------------------
@@ -313,6 +321,7 @@ class SpindleModel:
         p[kernel.P_REV] = c.load.reversal_speed
         p[kernel.P_RB1] = c.gear.base_radius_pinion
         p[kernel.P_RB2] = c.gear.base_radius_wheel
+        p[kernel.P_H_ON:kernel.P_H + 16] = housing_parameters(c)
         return p
 
     def _prepare_solver(self):
@@ -383,10 +392,19 @@ class SpindleModel:
             paper's scenario); the accelerations are made consistent.
 
         """
-        state = SpindleState()
-        self._sync(state, self.command_vector(commands or Commands()),
-                   self.faults.vector(0.0))
+        state = SpindleState(plant=self.plant.initial_state())
+        cmd, fp = self._segment(state, 0, self.command_vector(
+            commands or Commands()))
+        self._sync(state, cmd, fp)
         return state
+
+    def _segment(self, state: SpindleState, index: int, cmd: np.ndarray):
+        """Return the command and fault vectors from sample ``index`` on."""
+        fp = self.faults.vector(index / self.rate)
+        if self.plant.enabled and state.plant is not None:
+            cmd, fp = self.plant.apply(state.plant, index, cmd, fp,
+                                       float(state.x[kernel.X_PHI]))
+        return cmd, fp
 
     def _sync(self, state: SpindleState, cmd: np.ndarray,
               fp: np.ndarray) -> None:
@@ -436,17 +454,32 @@ class SpindleModel:
         st = self.structure
         start, stop = state.sample_index, state.sample_index + int(n_samples)
         # a fault's onset or growth step splits the block (FaultSchedule)
-        edges = [start] + self.faults.breakpoints(start, stop, self.rate) \
-            + [stop]
+        # and so does the plant's hold grid (plant.HOLD)
+        plant_on = self.plant.enabled
+        if plant_on and state.plant is None:
+            # switched on at run time: the processes start here
+            state.plant = self.plant.initial_state()
+        inner = self.faults.breakpoints(start, stop, self.rate)
+        if plant_on:
+            inner = sorted(set(inner).union(
+                self.plant.breakpoints(start, stop)))
+        edges = [start] + inner + [stop]
         try:
             for lo, hi in zip(edges[:-1], edges[1:]):
-                fp = self.faults.vector(lo / self.rate)
-                self._sync(state, cmd, fp)
-                kernel.advance(hi - lo, self.params, cmd, st.mass, st.k0,
+                seg_cmd, fp = self._segment(state, lo, cmd)
+                self._sync(state, seg_cmd, fp)
+                kernel.advance(hi - lo, self.params, seg_cmd, st.mass,
+                               st.k0,
                                st.mesh_vector, st.rigid_mode,
                                self._mr_over_jr, self._ainv, self._w,
                                self._gw, state.x, out[lo - start:hi - start],
                                fp)
+            if plant_on:
+                floor = self.plant.floor(state.plant, len(out))
+                if floor is not None:
+                    first = kernel.CHANNELS.index('rb1_ax')
+                    # rb1_ax, rb1_ay, rb2_ax, rb2_ay: the housings
+                    out[:, first:first + 4] += floor
             finite = np.isfinite(state.x).all() and np.isfinite(out).all()
         except ArithmeticError:
             # an overflowing state reaches math.floor(inf) (mesh phase) or a
@@ -455,6 +488,7 @@ class SpindleModel:
         if not finite:
             state.sample_index, state.x, state.commands, state.faults = \
                 before.sample_index, before.x, before.commands, before.faults
+            state.plant = before.plant
             raise NumericalError('the model state became non-finite at '
                                  f't = {before.sample_index / self.rate:.6f}'
                                  ' s')
