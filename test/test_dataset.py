@@ -324,8 +324,11 @@ def test_labels_follow_the_speed_in_a_parquet_only_run(tmp_path):
     bpfo = bearing_frequencies(row['motor_speed_rpm'] / 60.0, b.n_balls,
                                b.ball_diameter, b.pitch_diameter,
                                b.contact_angle)['bpfo']
-    # rel: the label is at the last block's speed, the manifest's speed
-    # the mean of the last quarter (steady: they differ by the ripple)
+    # rel: the label is at the speed of the block it was last published
+    # in, and labels are republished only when a value moves by more than
+    # 1 % (fault_labels rule, issue 14), while the manifest's speed is the
+    # mean of the last quarter: they may differ by up to that 1 % (0.53 %
+    # seen in a full-suite run)
     assert row['fault.bearing.characteristic_frequency_hz'] == \
-        pytest.approx(bpfo, rel=0.005)
+        pytest.approx(bpfo, rel=0.01)
     assert len(json.loads(row['labels'])) > 5

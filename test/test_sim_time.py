@@ -94,9 +94,12 @@ def test_second_node_with_use_sim_time_sees_the_simulated_time(tmp_path):
     assert 0.0 < samples[-1][0] < 1e5
     # now() is the /clock of the last block published: /clock goes out
     # just before its block's messages, so it is within a few blocks of
-    # the block being received (under load, blocks queue behind it)
+    # the block being received; under load the vibration queue falls
+    # behind the small /clock messages (0.36 s of simulated time, 90 ms of
+    # wall time at RTF 4, seen in a full-suite run on the loaded 2-core
+    # machine), so abs=1.0 s: still far from the wall clock's ~1.7e9 s
     for now, block_end, _ in samples[5:]:
-        assert now == pytest.approx(block_end, abs=0.2), (now, block_end)
+        assert now == pytest.approx(block_end, abs=1.0), (now, block_end)
     # the timer's simulated period is 0.5 s; its wall period is 0.5 / RTF
     sim_times = [t for t, _ in ticks[2:]]
     periods = [b - a for a, b in zip(sim_times, sim_times[1:])]
