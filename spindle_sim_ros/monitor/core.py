@@ -1,0 +1,443 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Bearing and gear fault detection on a window of accelerometer samples.
+
+Bearing faults (Randall & Antoni 2011, "Rolling element bearing
+diagnostics - a tutorial", MSSP 25, sec. 3-4): each accelerometer
+reading is band-pass filtered around a band excited by the impacts, the
+squared envelope ``|x + j H[x]|^2`` (Hilbert transform H, scipy.signal)
+is taken and its spectrum, the squared envelope spectrum (SES), is
+searched for the first harmonics of BPFO, BPFI and BSF of that
+bearing at the current shaft speed (``model.faults.bearing_frequencies``,
+the formulas the labels use). A line's score is its height over the
+median SES level around it; the kind with the highest score per bearing
+is detected when the score passes ``bearing_threshold``.
+
+Gear faults: a local tooth fault (crack, pit) modulates the mesh
+vibration once per revolution of its gear, which puts sidebands at
+``m f_mesh +/- k f_gear`` around the mesh harmonics. The score is the
+sideband amplitude relative to the mesh lines themselves, on the
+spectrum of the raw readings; a healthy, perfectly periodic mesh has
+(nearly) none, so the score is compared with a fixed multiple of the
+healthy level (``gear_threshold``, calibrated on healthy runs,
+doc/monitor.md). With ``z2 = 2 z1`` the pinion's sidebands coincide
+with the even sidebands of the wheel, so the wheel is named only when
+its odd sidebands (``k`` = 1, 3) are the stronger.
+
+A window is analysed only when the speed varied by less than
+``max_speed_change`` over it (the lines smear during a run-up). A
+:class:`Monitor` keeps the last windows' results and reports a fault
+once it was found in ``confirm`` consecutive windows.
+"""
+
+from dataclasses import dataclass, fields
+import math
+from typing import Dict, List, Sequence
+
+import numpy as np
+from scipy import signal
+
+from ..model.faults import bearing_frequencies, shaft_frequency
+from ..model.params import spec, SpindleConfig
+
+#: accelerometers the monitor reads: sensor -> the bearing it sits on
+SENSORS = ('rb1', 'rb2')
+#: bearing fault kind -> the line of bearing_frequencies it shows
+BEARING_LINES = {'outer': 'bpfo', 'inner': 'bpfi', 'ball': 'bsf'}
+
+
+@dataclass(frozen=True)
+class MonitorParams:
+    """Settings of the reference monitor (node parameters ``monitor.*``)."""
+
+    window_s: float = spec(1.0, 's', 'length of the analysis window', 0.1,
+                           60.0)
+    hop_s: float = spec(0.25, 's', 'time between two analyses', 0.01, 60.0)
+    band_low_hz: float = spec(
+        2000.0, 'Hz', 'lower edge of the envelope band (the band the '
+        'spall impacts excite)', 10.0, 1e5)
+    band_high_hz: float = spec(
+        8000.0, 'Hz', 'upper edge of the envelope band', 20.0, 1e5)
+    harmonics: int = spec(3, '', 'harmonics of a bearing line scored', 1,
+                          10)
+    bearing_threshold: float = spec(
+        8.0, '', 'score of a bearing line (second highest harmonic over the '
+        'local median of the squared envelope spectrum) that detects',
+        1.0, 1e6)
+    inner_threshold: float = spec(
+        3.2, '', 'score of the shaft-rate sidebands of BPFI (second highest '
+        'over the local median) that detects an inner race fault', 1.0,
+        1e6)
+    sidebands: int = spec(3, '', 'sideband orders k around each mesh '
+                          'harmonic', 1, 10)
+    mesh_harmonics: int = spec(3, '', 'mesh harmonics m scored', 1, 10)
+    gear_threshold: float = spec(
+        0.01, '', 'sideband score (mean sideband over mean mesh line '
+        'amplitude) that detects a gear fault', 1e-6, 1e3)
+    odd_ratio: float = spec(
+        0.3, '', "a gear is named when the other gear's sideband score is "
+        'below this share of its own (else: a shaft modulation, no gear '
+        'fault)', 0.0, 1.0)
+    max_speed_change: float = spec(
+        0.04, '', 'largest relative speed change over a window that is '
+        'still analysed', 0.0, 1.0)
+    confirm: int = spec(2, '', 'consecutive windows a fault must be found '
+                        'in before it is reported', 1, 100)
+
+    def __post_init__(self):
+        """Check the bounds and the band."""
+        for f in fields(self):
+            value = getattr(self, f.name)
+            lo, hi = f.metadata['lo'], f.metadata['hi']
+            if not (isinstance(value, (int, float)) and math.isfinite(value)
+                    and lo <= value <= hi):
+                raise ValueError(f'monitor.{f.name}: {value!r} is not in '
+                                 f'[{lo:g}, {hi:g}]')
+        if self.band_low_hz >= self.band_high_hz:
+            raise ValueError('monitor.band_low_hz must be below '
+                             'monitor.band_high_hz')
+
+
+def _peak(freqs: np.ndarray, spectrum: np.ndarray, f: float,
+          tol_hz: float) -> float:
+    # the largest bin within tol_hz of f (the line, wherever leakage and
+    # the speed estimate put it)
+    sel = (freqs >= f - tol_hz) & (freqs <= f + tol_hz)
+    return float(spectrum[sel].max()) if sel.any() else 0.0
+
+
+def squared_envelope_spectrum(x: np.ndarray, fs: float, band_hz: Sequence
+                              ) -> (np.ndarray, np.ndarray):
+    """
+    Return the squared envelope spectrum of a signal.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,) or (n, c)
+        Samples (columns: channels, whose spectra are summed).
+    fs : float
+        Sample rate, Hz.
+    band_hz : (float, float)
+        Band-pass edges, Hz (the upper one is clipped below Nyquist).
+
+    Returns
+    -------
+    freqs, ses : ndarray
+        Frequencies (Hz) and SES amplitude (units of x squared).
+
+    """
+    x = np.asarray(x, dtype=np.float64).reshape(len(x), -1)
+    high = min(band_hz[1], 0.45 * fs)
+    sos = signal.butter(4, [band_hz[0], high], btype='bandpass', fs=fs,
+                        output='sos')
+    band = signal.sosfiltfilt(sos, x, axis=0)
+    env = np.abs(signal.hilbert(band, axis=0)) ** 2
+    env -= env.mean(axis=0)
+    n = len(env)
+    ses = np.abs(np.fft.rfft(env * np.hanning(n)[:, None], axis=0)).sum(
+        axis=1) * 2.0 / n
+    return np.fft.rfftfreq(n, 1.0 / fs), ses
+
+
+def bearing_scores(x: np.ndarray, fs: float, motor_hz: float, sensor: str,
+                   config: SpindleConfig, params: MonitorParams
+                   ) -> Dict[str, Dict[str, float]]:
+    """
+    Return the SES score and frequency of each bearing fault kind.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n, c)
+        The readings of one bearing's accelerometer, m/s^2.
+    fs : float
+        Sample rate, Hz.
+    motor_hz : float
+        Motor (pinion) shaft frequency, Hz.
+    sensor : str
+        The bearing (``rb1`` on the pinion shaft, ``rb2`` on the wheel's).
+    config, params
+        The model's bearing geometry; the monitor's settings.
+
+    Returns
+    -------
+    dict
+        ``{kind: {'score', 'frequency_hz'}}``.
+
+    """
+    b = config.bearing
+    shaft_hz = shaft_frequency(config, sensor, 2.0 * math.pi * motor_hz)
+    lines = bearing_frequencies(shaft_hz, b.n_balls, b.ball_diameter,
+                                b.pitch_diameter, b.contact_angle)
+    freqs, ses = squared_envelope_spectrum(
+        x, fs, (params.band_low_hz, params.band_high_hz))
+    df = freqs[1]
+    out = {}
+    for kind, key in BEARING_LINES.items():
+        f = lines[key]
+        heights = []
+        for h in range(1, params.harmonics + 1):
+            # the median over +/- half a shaft order is the local floor
+            sel = (freqs > h * f - 0.5 * shaft_hz) & \
+                (freqs < h * f + 0.5 * shaft_hz)
+            floor = float(np.median(ses[sel])) if sel.sum() > 4 else 0.0
+            # an inner race spall passes through the load zone once per
+            # revolution: its lines are the shaft-rate sidebands of BPFI
+            at = (h * f - shaft_hz, h * f + shaft_hz) if kind == 'inner' \
+                else (h * f,)
+            for fa in at:
+                tol = max(1.5 * df, 0.01 * fa)
+                k = round(fa / motor_hz)
+                if k >= 1 and abs(fa - k * motor_hz) <= tol + df:
+                    # on a harmonic of the pinion shaft (3 x BSF is 6.93
+                    # orders at the defaults): a gear or shaft line there
+                    # would pass for this one, so it has no say
+                    continue
+                peak = _peak(freqs, ses, fa, tol)
+                heights.append(peak / floor if floor > 0.0 else 0.0)
+        # the second highest: a spall's impacts give a series of lines, and
+        # one line that happens to sit near a bearing frequency is no fault
+        out[kind] = {'score': float(sorted(heights)[-2])
+                     if len(heights) >= 2 else 0.0,
+                     'frequency_hz': f}
+    return out
+
+
+def gear_scores(x: np.ndarray, fs: float, motor_hz: float,
+                config: SpindleConfig, params: MonitorParams
+                ) -> Dict[str, Dict[str, float]]:
+    """
+    Return the sideband score of the pinion and the wheel.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n, c)
+        Readings, m/s^2 (the spectra of the columns are summed).
+    fs : float
+        Sample rate, Hz.
+    motor_hz : float
+        Motor (pinion) shaft frequency, Hz.
+    config, params
+        The model's teeth and radii; the monitor's settings.
+
+    Returns
+    -------
+    dict
+        ``{'pinion' | 'wheel': {'score', 'odd', 'frequency_hz'}}``:
+        ``score`` the mean sideband amplitude over all orders k over the
+        mean mesh-line amplitude, ``odd`` the same for odd k only.
+
+    """
+    x = np.asarray(x, dtype=np.float64).reshape(len(x), -1)
+    n = len(x)
+    spec_ = np.abs(np.fft.rfft((x - x.mean(axis=0)) * np.hanning(n)[:, None],
+                               axis=0)).sum(axis=1) * 2.0 / n
+    freqs = np.fft.rfftfreq(n, 1.0 / fs)
+    tol = 1.5 * freqs[1]
+    mesh = config.gear.z1 * motor_hz
+    harmonics = [m * mesh for m in range(1, params.mesh_harmonics + 1)
+                 if m * mesh < 0.45 * fs]
+    mesh_level = np.mean([_peak(freqs, spec_, f, tol) for f in harmonics])
+    out = {}
+    for gear in ('pinion', 'wheel'):
+        fg = shaft_frequency(config, gear, 2.0 * math.pi * motor_hz)
+        side = {k: np.mean([_peak(freqs, spec_, f + s * k * fg, tol)
+                            for f in harmonics for s in (-1, 1)])
+                for k in range(1, params.sidebands + 1)}
+        odd = [v for k, v in side.items() if k % 2]
+        out[gear] = {
+            'score': float(np.mean(list(side.values())) / mesh_level)
+            if mesh_level > 0 else 0.0,
+            'odd': float(np.mean(odd) / mesh_level) if mesh_level > 0
+            else 0.0,
+            'frequency_hz': fg}
+    return out
+
+
+def analyse(readings: Dict[str, np.ndarray], fs: float, motor_hz: float,
+            config: SpindleConfig, params: MonitorParams
+            ) -> List[Dict[str, object]]:
+    """
+    Return the faults found in one window (before confirmation).
+
+    Parameters
+    ----------
+    readings : dict
+        ``{sensor: ndarray (n, 2)}``, the x and y readings of ``rb1`` and
+        ``rb2``, m/s^2.
+    fs : float
+        Sample rate, Hz.
+    motor_hz : float
+        Mean motor shaft frequency over the window, Hz.
+    config, params
+        Model parameters (geometry); monitor settings.
+
+    Returns
+    -------
+    list of dict
+        ``kind``, ``location``, ``characteristic_frequency_hz``,
+        ``confidence`` (0-1, from how far the score passes its threshold)
+        and ``score``.
+
+    """
+    found = []
+    both = np.concatenate([readings[s] for s in SENSORS], axis=1)
+    gears = gear_scores(both, fs, motor_hz, config, params)
+    pinion, wheel = gears['pinion'], gears['wheel']
+    # the pinion's pattern: sidebands at its rate and none at the odd
+    # orders of the wheel's (a bearing fault on a shaft modulates both)
+    if pinion['score'] >= params.gear_threshold and \
+            wheel['odd'] < params.odd_ratio * pinion['score']:
+        gear = 'pinion'
+    elif wheel['odd'] >= params.gear_threshold and \
+            pinion['score'] < params.odd_ratio * wheel['odd']:
+        gear = 'wheel'
+    else:
+        gear = None
+    if gear is not None:
+        score = gears[gear]['score' if gear == 'pinion' else 'odd']
+        found.append({'kind': 'crack', 'location': gear,
+                      'characteristic_frequency_hz':
+                      gears[gear]['frequency_hz'],
+                      'confidence': _confidence(score, params.gear_threshold),
+                      'score': score})
+        # the gear's impacts fill the envelope spectrum with its shaft
+        # harmonics; without a separation of the gear signal first (Randall
+        # & Antoni 2011, sec. 5) a bearing line under it is not claimed
+        return found
+    # one bearing fault at a time: the lines of one spall reach both
+    # accelerometers, and with z2 = 2 z1 the wheel bearing's line families
+    # hold the pinion bearing's (2 x BPFI of RB2 is BPFI of RB1), so of
+    # the candidates of both sensors the strongest line wins
+    best = None
+    for sensor in SENSORS:
+        scores = bearing_scores(readings[sensor], fs, motor_hz, sensor,
+                                config, params)
+        for kind, sc in scores.items():
+            threshold = params.inner_threshold if kind == 'inner' \
+                else params.bearing_threshold
+            if sc['score'] >= threshold and (
+                    best is None or sc['score'] > best['score']):
+                best = {'kind': kind, 'location': sensor,
+                        'characteristic_frequency_hz': sc['frequency_hz'],
+                        'confidence': _confidence(sc['score'], threshold),
+                        'score': sc['score']}
+    if best is not None:
+        found.append(best)
+    return found
+
+
+def _confidence(score: float, threshold: float) -> float:
+    # 0.5 at the threshold, towards 1 at several times it
+    return float(1.0 - 0.5 * threshold / max(score, threshold))
+
+
+class Monitor:
+    """
+    Sliding-window state: samples in, confirmed detections out.
+
+    Parameters
+    ----------
+    config : SpindleConfig
+        The model parameters (bearing geometry, teeth, radii).
+    params : MonitorParams
+        Settings.
+    fs : float
+        Sample rate, Hz.
+
+    """
+
+    def __init__(self, config: SpindleConfig, params: MonitorParams,
+                 fs: float):
+        self.config, self.params, self.fs = config, params, float(fs)
+        self.n_window = int(round(params.window_s * fs))
+        self.n_hop = max(1, int(round(params.hop_s * fs)))
+        self._buf = np.zeros((0, 2 * len(SENSORS)))
+        self._speed = np.zeros(0)
+        self._t_end = 0.0
+        self._since = 0
+        self._streak: Dict[tuple, int] = {}
+        self.windows = 0
+
+    def push(self, t_end: float, readings: np.ndarray,
+             motor_speed: np.ndarray) -> List[Dict[str, object]]:
+        """
+        Add samples; return the detections of the windows they complete.
+
+        Parameters
+        ----------
+        t_end : float
+            Time of the last sample, s.
+        readings : ndarray, shape (n, 4)
+            rb1_x, rb1_y, rb2_x, rb2_y, m/s^2.
+        motor_speed : ndarray, shape (n,) or scalar
+            Motor speed at the samples (or the latest value), rad/s.
+
+        Returns
+        -------
+        list of dict
+            Detections (:mod:`spindle_sim_ros.detections` keys), ``time``
+            the end of the window.
+
+        """
+        readings = np.asarray(readings, dtype=np.float64)
+        speed = np.broadcast_to(np.asarray(motor_speed, dtype=np.float64),
+                                (len(readings),))
+        out = []
+        start = 0
+        n = len(readings)
+        while start < n:
+            need = self.n_hop - self._since
+            take = min(need, n - start)
+            self._append(readings[start:start + take],
+                         speed[start:start + take])
+            start += take
+            self._since += take
+            if self._since >= self.n_hop:
+                self._since = 0
+                t = t_end - (n - start) / self.fs
+                out.extend(self._window(t))
+        return out
+
+    def _append(self, rows: np.ndarray, speed: np.ndarray) -> None:
+        self._buf = np.concatenate([self._buf, rows])[-self.n_window:]
+        self._speed = np.concatenate([self._speed, speed])[-self.n_window:]
+
+    def _window(self, t: float) -> List[Dict[str, object]]:
+        if len(self._buf) < self.n_window:
+            return []
+        speed = np.abs(self._speed)
+        mean = float(speed.mean())
+        if not np.all(np.isfinite(self._buf)) or not math.isfinite(mean) \
+                or mean <= 0.0 or \
+                (speed.max() - speed.min()) > self.params.max_speed_change \
+                * mean:
+            self._streak.clear()
+            return []
+        self.windows += 1
+        readings = {s: self._buf[:, 2 * k:2 * k + 2]
+                    for k, s in enumerate(SENSORS)}
+        found = analyse(readings, self.fs, mean / (2.0 * math.pi),
+                        self.config, self.params)
+        keys = {(d['kind'], d['location']) for d in found}
+        self._streak = {k: self._streak.get(k, 0) + 1 for k in keys}
+        out = []
+        for d in found:
+            if self._streak[(d['kind'], d['location'])] >= \
+                    self.params.confirm:
+                det = {k: v for k, v in d.items() if k != 'score'}
+                det['time'] = t
+                out.append(det)
+        return out
