@@ -131,7 +131,9 @@ def test_sim_monitor_score_live(ros, tmp_path):
     report = score(runs, found)
     print('live score:', {k: report['overall'][k] for k in (
         'faults', 'tp', 'fn', 'fp', 'detections', 'recall', 'precision')},
-        'delay', report['overall']['delay_s'])
+        'delays', {f['run_id']: f['delay_s'] for f in report['faults']},
+        'false', [(d['run_id'], d['kind'], d['location'], round(d['time'], 2))
+                  for d in report['false_detections']])
     overall = report['overall']
     assert overall['faults'] == 3
     # the bar: recall >= 0.9 (here: every one of the three faults)

@@ -306,8 +306,8 @@ def analyse(readings: Dict[str, np.ndarray], fs: float, motor_hz: float,
         gear = 'wheel'
     else:
         gear = None
-    if gear is not None:
-        score = gears[gear]['score' if gear == 'pinion' else 'odd']
+    if gear == 'pinion':
+        score = gears[gear]['score']
         found.append({'kind': 'crack', 'location': gear,
                       'characteristic_frequency_hz':
                       gears[gear]['frequency_hz'],
@@ -335,7 +335,17 @@ def analyse(readings: Dict[str, np.ndarray], fs: float, motor_hz: float,
                         'confidence': _confidence(sc['score'], threshold),
                         'score': sc['score']}
     if best is not None:
+        # a bearing fault modulates the mesh at its shaft's rate too, so
+        # it explains sidebands at the wheel's rate (seen live: an outer
+        # race spall of RB1 passed for a wheel crack in some windows)
         found.append(best)
+    elif gear == 'wheel':
+        found.append({'kind': 'crack', 'location': gear,
+                      'characteristic_frequency_hz':
+                      gears[gear]['frequency_hz'],
+                      'confidence': _confidence(wheel['odd'],
+                                                params.gear_threshold),
+                      'score': wheel['odd']})
     return found
 
 

@@ -81,6 +81,7 @@ def make_node(config, node_args: Optional[List[str]] = None):
             self.motor_speed = None
             self.last_t = -math.inf
             self.published = 0
+            self.gaps = 0
             row = interface.MONITOR_TOPICS[0]
             self.pub = self.create_publisher(
                 interface.message_class(row.type), row.name,
@@ -125,9 +126,17 @@ def make_node(config, node_args: Optional[List[str]] = None):
                     if t[-1] > t[0] else self.config.sensor.daq_rate_hz
             else:
                 fs = self.config.sensor.daq_rate_hz
-            if self.monitor is None or t[0] < self.last_t or \
+            gap = self.monitor is not None and \
+                t[0] - self.last_t > 1.5 / self.monitor.fs
+            if self.monitor is None or t[0] < self.last_t or gap or \
                     abs(fs - self.monitor.fs) > 1e-3 * fs:
-                # first block, a reset (time went back) or a new DAQ rate
+                # first block, a reset (time went back), lost blocks (a
+                # window across a gap is no spectrum) or a new DAQ rate
+                if gap:
+                    self.gaps += 1
+                    self.get_logger().warning(
+                        f'vibration: {t[0] - self.last_t:.3f} s missing '
+                        f'before t={t[0]:.3f} s; window restarted')
                 self.monitor = Monitor(self.config, self.params, fs)
             self.last_t = float(t[-1])
             readings = np.column_stack([points[n] for n in READING_FIELDS])
@@ -170,6 +179,10 @@ def main(args: Optional[List[str]] = None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
+    except RuntimeError:
+        # SIGINT shuts the context down while a message is being taken
+        if rclpy.ok():
+            raise
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
