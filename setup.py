@@ -47,7 +47,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'sim = spindle_sim_ros.node:main',
+            'sim = spindle_sim_ros.cli.sim:main',
             'modal = spindle_sim_ros.cli.modal:main',
             'batch = spindle_sim_ros.cli.batch:main',
             'plot = spindle_sim_ros.cli.plot:main',

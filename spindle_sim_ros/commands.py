@@ -27,12 +27,8 @@ import math
 import time
 from typing import Callable, Optional
 
-from .model.params import all_fields
-
-#: largest accepted cutting force component, N (|force.x|, |force.y|)
-MAX_CUTTING_FORCE = 1e5
-#: largest accepted cutting torque, N m: the load.torque upper bound
-MAX_TORQUE = float(all_fields()['load.torque'].hi)
+# the load bounds' one definition (also the scenarios' and parameters')
+from .model.params import load_violation, MAX_CUTTING_FORCE, MAX_TORQUE
 
 
 def check_cutting(msg) -> Optional[str]:
@@ -53,11 +49,7 @@ def check_cutting(msg) -> Optional[str]:
 
 def check_load_torque(value: float) -> Optional[str]:
     """Return why a load torque command (N m) is refused, or None."""
-    if not math.isfinite(value):
-        return f'{value} is not finite'
-    if not 0.0 <= value <= MAX_TORQUE:
-        return f'{value:g} N m outside [0, {MAX_TORQUE:g}] N m'
-    return None
+    return load_violation('load_torque', value)
 
 
 class CommandInput:

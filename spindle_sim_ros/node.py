@@ -324,7 +324,8 @@ class SpindleSimNode(Node):
             for m in imu.messages:
                 publish(m)
         self.telemetry.take_block(block, self.run_state.update(
-            block, self.commands, self.model))
+            block, self.commands, self.model), self.model.config,
+            self.commands)
         # the speed at the last sample without its mesh ripple: label
         # frequencies follow a run-up without lag (fault_labels.label_speed)
         self._publish_labels(last, label_speed(block['motor_speed']))

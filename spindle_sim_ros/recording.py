@@ -51,6 +51,7 @@ import numpy as np
 
 from . import interface
 from .model import Block, Commands, SIGNALS, SpindleConfig
+from .model.plausibility import limits
 from .node_params import NodeParams
 from .pointcloud import cloud_to_array
 from .private_api import BulkMcap, imu_stamp
@@ -145,6 +146,7 @@ class BagRecorder:
             name=resolve(namespace, 'spindle_sim'))
         self.counts: Dict[str, int] = {}
         self._next_diag = 0  # sample index of the next diagnostics message
+        limits(config)  # the guard's first (structure) call: not in a block
         self.path = path
         typestore = get_typestore(Stores.ROS2_JAZZY)
         self._typestore = typestore
@@ -212,7 +214,7 @@ class BagRecorder:
         self.counts[topic] = self.counts.get(topic, 0) + 1
 
     def write_block(self, block: Block, commands: Commands, model,
-                    achieved_rtf: float = 0.0) -> None:
+                    achieved_rtf: float = 0.0, findings=None) -> None:
         """
         Write every message of one block.
 
@@ -226,6 +228,10 @@ class BagRecorder:
             Model in force at the end of the block (run state).
         achieved_rtf : float
             Simulated seconds per wall second so far (diagnostics).
+        findings : list of plausibility.Finding, optional
+            The block's plausibility findings (None: the telemetry record
+            checks the block); the worst since the last diagnostics message
+            sets its level, as in the node.
 
         """
         # the configuration in force: the encoder's sensor stage (readings
@@ -253,7 +259,8 @@ class BagRecorder:
                     _stamp_ns(m.header.stamp)
                 self._write(imu.topic, stamp, m)
         state = self.run_state.update(block, commands, model)
-        self.telemetry.take_block(block, state)
+        self.telemetry.take_block(block, state, model.config, commands,
+                                  findings)
         self.telemetry.commands = commands
         self.telemetry.achieved_real_time_factor = achieved_rtf
         end = block.start_index + len(block)

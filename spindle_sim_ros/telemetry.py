@@ -19,6 +19,9 @@ Run state and diagnostics of a run: one record for the node and for bags.
 coast-down). :class:`Telemetry` holds what the ``diagnostics`` topic
 reports (simulated time, speeds, commands, pace, counters) and turns it
 into a status level, message and key-values (:meth:`Telemetry.status`).
+Every block taken also passes the physical plausibility guard
+(:mod:`.model.plausibility`): the worst finding since the last status
+raises its level to WARN/ERROR and appends its reason to the message.
 The node fills it from its pacer and counters; the bag writer
 (:mod:`spindle_sim_ros.recording`) fills it from the batch run; both then
 publish or write the same keys (test/test_telemetry.py and
@@ -30,11 +33,13 @@ byte values.
 
 from dataclasses import dataclass, field
 import math
-from typing import Dict, Optional, Tuple
+from typing import Dict, Iterable, Optional, Tuple
 
 from .interface import diagnostic_values
-from .model import Block, Commands
+from .model import Block, Commands, SpindleConfig
 from .model.kernel import C_OMEGA_SYNC
+# diagnostic_msgs/DiagnosticStatus levels (one definition, the guard's)
+from .model.plausibility import check_block, ERROR, Finding, OK, WARN, worst
 
 #: |d(speed)/dt| below this fraction of the synchronous speed per second
 #: (1 %/s, 1.6 rad/s^2 at 50 Hz) counts as steady; block means of a steady
@@ -43,9 +48,6 @@ STEADY_SLOPE = 0.01
 #: motor speed below this fraction of the synchronous speed, motor off:
 #: stopped
 STOPPED_SPEED = 0.01
-
-#: diagnostic_msgs/DiagnosticStatus levels
-OK, WARN, ERROR = 0, 1, 2
 
 RPM = 60.0 / (2.0 * math.pi)  # rpm per rad/s
 
@@ -129,9 +131,37 @@ class Telemetry:
     #: other nodes seen with this node's name and namespace
     duplicate_nodes: int = 0
     name: str = '/spindle_sim'
+    #: worst plausibility finding since the last status: (level, reason)
+    implausible: Tuple[int, Optional[str]] = (OK, None)
 
-    def take_block(self, block: Block, state: str) -> None:
-        """Record one published block and its run state."""
+    def take_block(self, block: Block, state: str,
+                   config: Optional[SpindleConfig] = None,
+                   commands: Optional[Commands] = None,
+                   findings: Optional[Iterable[Finding]] = None) -> None:
+        """
+        Record one published block, its run state and its plausibility.
+
+        Parameters
+        ----------
+        block : Block
+            The block.
+        state : str
+            Its run state (:class:`RunState`).
+        config : SpindleConfig, optional
+            Configuration in force: the block is checked against its
+            plausibility limits (:func:`~.model.plausibility.check_block`).
+        commands : Commands, optional
+            Commands in force (they raise the load-dependent limits).
+        findings : iterable of Finding, optional
+            The block's findings when the caller has them already (not
+            checked again).
+
+        """
+        if findings is None and config is not None:
+            findings = check_block(config, block, commands)
+        if findings is not None:
+            self.implausible = max(self.implausible, worst(findings),
+                                   key=lambda w: w[0])
         self.blocks += 1
         self.samples = block.start_index + len(block)
         self.state = state
@@ -190,9 +220,16 @@ class Telemetry:
         (:meth:`counts`); what grew since then sets the level, worst first:
         a duplicate node, a divergence, a failed tick, a resynchronisation
         (ERROR); lag or overruns, rejected commands (WARN); else OK with
-        the run state.
+        the run state. A plausibility finding since the last status worse
+        than that level replaces it and appends ``; implausible: <why>``.
         """
-        since = since or {}
+        level, message = self._counter_level(since or {})
+        found, why = self.implausible
+        if found > level:
+            return found, f'{message}; implausible: {why}'
+        return level, message
+
+    def _counter_level(self, since: Dict[str, int]) -> Tuple[int, str]:
         new = {k: getattr(self, k) - since.get(k, 0) for k in COUNTERS}
         if self.duplicate_nodes:
             return ERROR, (
@@ -221,4 +258,5 @@ class Telemetry:
                ) -> Tuple[int, str, Dict[str, object]]:
         """Return the level, message and key-values of one status."""
         level, message = self.level(since)
+        self.implausible = (OK, None)  # reported: the next status starts over
         return level, message, self.values()

@@ -91,6 +91,31 @@ def test_on_schedule_is_ok_at_any_pace():
     assert t.level(t.counts())[0] == OK
 
 
+def test_plausibility_findings_set_the_level_until_reported():
+    # issue 12.3: the guard's worst finding since the last status raises
+    # its level and says why; node and bag both go through take_block
+    from spindle_sim_ros.model import SpindleConfig
+    from spindle_sim_ros.model.plausibility import Finding
+    t = record()
+    config, on = SpindleConfig(), Commands(motor_on=True)
+    # checked by the record itself: the motor far above synchronous speed
+    t.take_block(block(0, np.full(64, 1000.0)), 'run-up', config, on)
+    level, message = t.level(t.counts())
+    assert level == ERROR and message.startswith('run-up; implausible: ')
+    status_level, status_message, _ = t.status(t.counts())
+    assert (status_level, status_message) == (level, message)
+    # reported once: the next status starts over
+    t.take_block(block(64, np.full(64, 100.0)), 'run-up', config, on)
+    assert t.status(t.counts())[:2] == (OK, 'run-up')
+    # findings given by the caller are taken as they are; the worse level
+    # of the counters keeps its own message
+    warn = Finding(WARN, 'speed', 1.0, 0.5, 0.0, 'too fast')
+    t.take_block(block(128, np.full(64, 100.0)), 'run-up', findings=[warn])
+    assert t.level(t.counts()) == (WARN, 'run-up; implausible: too fast')
+    t.tick_errors, t.last_error = 1, 'boom'
+    assert t.level({}) == (ERROR, 'tick failed, going on: boom')
+
+
 def test_values_have_the_same_keys_every_time():
     t = record()
     keys = list(t.values())

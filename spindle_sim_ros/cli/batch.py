@@ -27,9 +27,10 @@ of ``--duration``. The node's ``scenario`` parameter, in ``--params`` or
 
 ``--out DIR`` writes a rosbag2 in MCAP storage with the node's topics
 (:class:`spindle_sim_ros.recording.BagRecorder`), in blocks of the node's
-``block_size`` (``--set block_size=N`` or the parameter file). Ctrl-C stops
-the run at the next block and leaves a complete, readable bag of what was
-simulated (exit code 130).
+``block_size`` (``--set block_size=N`` or the parameter file). Ctrl-C (or
+SIGTERM) stops the run at the next block and leaves a complete, readable
+bag of what was simulated (exit code 130); further signals while the bag
+closes are ignored, so ``metadata.yaml`` is always written.
 """
 
 import argparse
@@ -41,15 +42,14 @@ import time
 
 import numpy as np
 
-from .common import add_config_arguments, config_from_args, fail, parse
+from .common import add_config_arguments, check_namespace, \
+    config_from_args, fail, parse
 from ..model import Commands, NumericalError, SIGNALS, SpindleModel
 from ..model.config_io import read_parameter_file
 from ..model.params import ParameterError, parse_assignments
-from ..model.scenario import load_scenario, ScenarioError, ScenarioRunner
-
-
-class Interrupted(Exception):
-    """SIGINT/SIGTERM arrived: stop at the next block boundary."""
+from ..model.plausibility import check_block, Tally
+from ..model.scenario import load_scenario, MAX_TIME, ScenarioError, \
+    ScenarioRunner
 
 
 def node_params_from_args(args):
@@ -118,7 +118,8 @@ def run_batch(model, duration, block_size=25600, progress=True,
               bar_format='{l_bar}{bar}| {n:.2f}/{total:.2f} sim s '
               '[{elapsed}<{remaining}{postfix}]') as bar:
         done = 0
-        while done < total:
+        # a stop already asked for (a signal during set-up) runs nothing
+        while done < total and not (stop is not None and stop()):
             n = min(block_size, total - done)
             if runner is not None:
                 model, commands, block = runner.advance(model, state, n,
@@ -157,7 +158,7 @@ def main(argv=None):
     add_config_arguments(parser)
     parser.add_argument('--duration', type=float,
                         help="simulated time, s (default: the scenario's "
-                        'duration)')
+                        f'duration; at most {MAX_TIME:g})')
     parser.add_argument('--scenario', metavar='FILE',
                         help='scenario file (YAML list of timed events; '
                         'see config/scenarios/)')
@@ -176,6 +177,39 @@ def main(argv=None):
                         default='auto', help='progress bar on stderr '
                         '(auto: when stderr is a terminal)')
     args = parse(parser, argv)
+    # from here on a signal never raises: it asks the run to stop at the
+    # next block, and the bag (its index and metadata.yaml are written at
+    # close) is closed whatever further signals arrive
+    interrupted = []
+
+    def on_signal(signum, frame):
+        interrupted.append(signum)
+
+    old = {s: signal.signal(s, on_signal)
+           for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return _run(args, interrupted)
+    finally:
+        # as a program (argv None) the process ends here: a signal during
+        # the interpreter's exit must not kill it (Python resets its own
+        # handlers to SIG_DFL at finalisation, but leaves SIG_IGN)
+        for s, handler in old.items():
+            signal.signal(s, handler if argv is not None else signal.SIG_IGN)
+
+
+def _open_npz(path):
+    """Open the ``--npz`` output before the run: fail now, not after it."""
+    # np.savez appends .npz to a name without it; a file object it does not
+    name = path if path.endswith('.npz') else path + '.npz'
+    try:
+        return open(name, 'wb')
+    except OSError as err:
+        fail(f'--npz {name}: cannot write: {err.strerror or err}')
+
+
+def _run(args, interrupted):
+    """Run what ``args`` ask for; ``interrupted`` fills on a signal."""
+    args.namespace = check_namespace(args.namespace)
     config = config_from_args(args)
     try:
         node = node_params_from_args(args)
@@ -195,52 +229,61 @@ def main(argv=None):
         duration = scenario.duration if scenario else None
         if duration is None:
             fail('--duration is required (or a scenario with a duration)')
-    if not (duration > 0 and np.isfinite(duration)):
+    if not (0 < duration <= MAX_TIME):
         fail(f'--duration={duration}: must be a positive number of '
-             'seconds')
-    if args.out and os.path.exists(args.out):
+             f'seconds, at most {MAX_TIME:g}')
+    if args.out and os.path.lexists(args.out):
         fail(f'--out {args.out}: exists already (a bag is written into a '
              'new directory)')
     model = SpindleModel(config)
+    npz = _open_npz(args.npz) if args.npz else None
     recorder = None
     if args.out:
+        from rosbags.rosbag2 import WriterError
         from ..recording import BagRecorder, META_SCENARIO
         extra = {}
         if scenario is not None:
             with open(args.scenario, encoding='utf-8') as f:
                 extra[META_SCENARIO] = f.read()
-        recorder = BagRecorder(args.out, config, node.block_size,
-                               node.frame_prefix, node.hardware_id,
-                               node.publish_clock, args.namespace, extra,
-                               node.real_time_factor, node.max_lag)
-    interrupted = []
-
-    def on_signal(signum, frame):
-        if interrupted:  # a second Ctrl-C: stop now
-            raise KeyboardInterrupt
-        interrupted.append(signum)
-
-    old = {s: signal.signal(s, on_signal)
-           for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            recorder = BagRecorder(args.out, config, node.block_size,
+                                   node.frame_prefix, node.hardware_id,
+                                   node.publish_clock, args.namespace, extra,
+                                   node.real_time_factor, node.max_lag)
+        except (OSError, WriterError) as err:
+            why = getattr(err, 'strerror', None) or str(err)
+            fail(f'--out {args.out}: cannot write the bag: '
+                 f'{why.splitlines()[0] if why else type(err).__name__}')
     progress = sys.stderr.isatty() if args.progress == 'auto' \
         else args.progress == 'on'
     block_size = node.block_size if recorder else 25600
+    tally = Tally()
+
+    def sink(block, commands, model, rtf):
+        # the physical plausibility guard on every block (summary, bag)
+        findings = check_block(model.config, block, commands)
+        tally.add(findings)
+        if recorder is not None:
+            recorder.write_block(block, commands, model, rtf, findings)
+
     try:
         signals, wall, samples = run_batch(
             model, duration, block_size=block_size, progress=progress,
-            runner=runner,
-            sink=recorder.write_block if recorder else None,
-            stop=lambda: bool(interrupted), keep=bool(args.npz))
+            runner=runner, sink=sink, stop=lambda: bool(interrupted),
+            keep=bool(args.npz))
     except NumericalError as err:
+        if npz is not None:
+            npz.close()
+            os.unlink(npz.name)
         fail(str(err), code=1)
     finally:
         # the bag must close whatever happened: its index is at the end
+        # (signals only append to ``interrupted`` meanwhile)
         if recorder is not None:
             recorder.close()
-        for s, handler in old.items():
-            signal.signal(s, handler)
-    if args.npz:
-        np.savez(args.npz, **signals)
+    if npz is not None:
+        with npz:
+            np.savez(npz, **signals)
     rpm = 60.0 / (2.0 * np.pi)
     sim = samples / model.rate
     summary = {
@@ -251,9 +294,10 @@ def main(argv=None):
         'daq_rate_hz': model.rate,
         'final_motor_rpm': float(signals['motor_speed'][-1] * rpm)
         if len(signals['t']) else 0.0,
-        'npz': args.npz,
+        'npz': npz.name if npz is not None else None,
         'scenario': args.scenario,
         'interrupted': bool(interrupted),
+        'plausibility': tally.summary(),
     }
     if recorder is not None:
         size = recorder.size_bytes
@@ -264,6 +308,12 @@ def main(argv=None):
             'messages': dict(recorder.counts),
             'block_size': block_size,
         })
+    plausible = summary['plausibility']
+    if plausible['findings']:
+        first = plausible['findings'][0]
+        print(f'warning: implausible state ({plausible["level"]}, '
+              f'{len(plausible["findings"])} kinds of finding): '
+              f'{first["reason"]}', file=sys.stderr)
     if args.json:
         print(json.dumps(summary))
     else:
@@ -271,10 +321,11 @@ def main(argv=None):
               f'({summary["real_time_factor"]:.1f}x real time), '
               f'{summary["samples"]} samples at {model.rate:g} Hz; final '
               f'motor speed {summary["final_motor_rpm"]:.1f} rpm'
-              + (f'; wrote {args.npz}' if args.npz else '')
+              + (f'; wrote {summary["npz"]}' if npz is not None else '')
               + (f'; wrote {args.out} ({summary["bag_bytes"] / 1e6:.1f} MB)'
                  if recorder else '')
-              + ('; interrupted' if interrupted else ''))
+              + ('; interrupted' if interrupted else '')
+              + f'; plausibility {plausible["level"]}')
     return 130 if interrupted else 0
 
 

@@ -34,14 +34,53 @@ def add_config_arguments(parser: argparse.ArgumentParser) -> None:
                         'motor.supply_frequency=40 (repeatable)')
 
 
-def config_from_args(args: argparse.Namespace) -> SpindleConfig:
-    """Build the configuration, or exit 2 with a one-line error."""
+def config_from_args(args: argparse.Namespace,
+                     check_model: bool = True) -> SpindleConfig:
+    """
+    Build the configuration, or exit 2 with a one-line error.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``params``, ``assignments`` (and ``namespace``).
+    check_model : bool
+        Also apply the model's own rules (``SpindleModel``: damping of a
+        varying mesh, time step, rigid rotation), so a configuration the
+        model refuses is refused here in one line, not by a traceback
+        later.
+
+    """
     try:
-        return load_config(args.params, args.assignments,
-                           extra_fields=node_fields(),
-                           namespace=getattr(args, 'namespace', '/'))
+        config = load_config(args.params, args.assignments,
+                             extra_fields=node_fields(),
+                             namespace=getattr(args, 'namespace', '/'))
+        if check_model:
+            from ..model import SpindleModel
+            SpindleModel(config)
+        return config
     except ParameterError as err:
         fail(str(err))
+
+
+def check_namespace(namespace: str) -> str:
+    """
+    Return a node namespace made absolute, or exit 2 if ROS refuses it.
+
+    A relative namespace gets a leading ``/`` (as ``rcl_node_init`` does);
+    the result is checked by rclpy's ``validate_namespace``, which applies
+    ``rmw_validate_namespace``: not empty, absolute, only alphanumerics,
+    ``_`` and ``/``, no repeated ``/``, no trailing ``/`` (except ``/``
+    itself), no token starting with a digit, at most 244 characters.
+    """
+    from rclpy.exceptions import InvalidNamespaceException
+    from rclpy.validate_namespace import validate_namespace
+    absolute = namespace if namespace.startswith('/') else '/' + namespace
+    try:
+        validate_namespace(absolute)
+    except InvalidNamespaceException as err:
+        why = str(err).splitlines()[0].rstrip(':')
+        fail(f'--namespace {namespace!r}: {why}')
+    return absolute
 
 
 def fail(message: str, code: int = 2) -> None:

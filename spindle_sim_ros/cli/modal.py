@@ -36,7 +36,7 @@ def main(argv=None):
     parser.add_argument('--json', action='store_true',
                         help='print {"eigenfrequencies_hz": [...]}')
     args = parse(parser, argv)
-    config = config_from_args(args)
+    config = config_from_args(args, check_model=False)
     freqs = [float(f) for f in eigenfrequencies(build_structure(config))]
     if args.json:
         print(json.dumps({'eigenfrequencies_hz': freqs}))

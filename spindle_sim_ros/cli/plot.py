@@ -45,6 +45,7 @@ the spectrum's marked peak frequency and the mesh frequency).
 
 import argparse
 import json
+import math
 import os
 import sys
 from typing import Dict, Optional
@@ -79,21 +80,201 @@ FIGURES = ('fig06_speed', 'fig07_torques', 'fig08_mesh_stiffness',
 
 
 # -- loading ---------------------------------------------------------------
+#
+# Memory stays bounded for any length of run: the result is streamed (bag
+# message by message, npz member by member in slices) and only two things
+# are kept, each of the REQUIRED signals: the first HEAD_SAMPLES samples at
+# the full rate (the run-up and steady windows, spectra, spectrogram and
+# order map) and the whole run as at most OVERVIEW_POINTS block means (the
+# full-length curves). A run that fits in the head is plotted exactly as
+# before; past it, the figures of the whole run show block means of
+# ceil(N / OVERVIEW_POINTS) samples. The data held is then at most
+# len(REQUIRED) x 8 B x (HEAD_SAMPLES + OVERVIEW_POINTS) = 50 MB.
 
-def load_result(path: str) -> Dict[str, np.ndarray]:
-    """Return ``{signal: array}`` of a bag directory or an npz file."""
+#: samples kept at the full rate (20.5 s at 25.6 kHz)
+HEAD_SAMPLES = 2 ** 19
+#: most points of the whole-run curves (block means)
+OVERVIEW_POINTS = 2 ** 16
+#: samples read at a time from an npz member
+NPZ_SLICE = 2 ** 16
+
+
+class _Channel:
+    """One signal: the first ``head`` samples, then block means of ``factor``."""
+
+    def __init__(self, head: int, factor: int):
+        self.head_n, self.factor = head, max(1, factor)
+        self.head, self.means = [], []
+        self.carry = np.zeros(0)
+        self.count = 0
+
+    def feed(self, x: np.ndarray) -> None:
+        x = np.asarray(x, dtype=np.float64)
+        room = self.head_n - self.count
+        if room > 0:
+            self.head.append(x[:room].copy())
+        self.count += len(x)
+        if self.factor == 1:
+            return
+        x = np.concatenate([self.carry, x]) if len(self.carry) else x
+        whole = len(x) // self.factor * self.factor
+        if whole:
+            self.means.append(x[:whole].reshape(-1, self.factor).mean(axis=1))
+        self.carry = x[whole:].copy()
+
+    def head_array(self) -> np.ndarray:
+        return np.concatenate(self.head) if self.head else np.zeros(0)
+
+    def overview_array(self) -> np.ndarray:
+        parts = self.means + ([np.array([self.carry.mean()])]
+                              if len(self.carry) else [])
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+
+class Result(dict):
+    """
+    ``{signal: array}`` at the full rate (the head), plus ``overview``.
+
+    Attributes
+    ----------
+    overview : dict
+        The whole run: the same dict when it fits in the head, otherwise
+        block means (``factor`` samples each; ``t`` their mean times).
+    samples : int
+        Samples in the whole run.
+    factor : int
+        Samples per overview point (1: the overview is the data).
+
+    """
+
+    overview: Dict[str, np.ndarray]
+    samples: int = 0
+    factor: int = 1
+
+
+def _collect(total: int, chunks) -> Result:
+    """Build a :class:`Result` from ``(name, array)`` slices in time order."""
+    factor = 1 if total <= HEAD_SAMPLES else -(-total // OVERVIEW_POINTS)
+    channels: Dict[str, _Channel] = {}
+    for name, x in chunks:
+        if name in REQUIRED:
+            channels.setdefault(name, _Channel(HEAD_SAMPLES, factor)).feed(x)
+    out = Result({name: ch.head_array() for name, ch in channels.items()})
+    out.samples = max((ch.count for ch in channels.values()), default=0)
+    out.factor = factor if out.samples > HEAD_SAMPLES else 1
+    out.overview = out if out.factor == 1 else {
+        name: ch.overview_array() for name, ch in channels.items()}
+    return _checked(out)
+
+
+def _bag_chunks(path: str, info: dict):
+    """Yield the truth topic's ``(name, array)`` slices, message by message."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import get_typestore, Stores
+
+    from ..recording import cloud_to_array, TOPIC_TYPES
+    from pathlib import Path
+    with AnyReader([Path(path)],
+                   default_typestore=get_typestore(Stores.ROS2_JAZZY)
+                   ) as reader:
+        conns = [c for c in reader.connections
+                 if c.topic.rsplit('/', 1)[-1] == 'truth'
+                 and c.msgtype == TOPIC_TYPES['truth']]
+        if len({c.topic for c in conns}) != 1:
+            raise ValueError('expected one truth topic, found '
+                             f'{sorted({c.topic for c in conns}) or "none"}')
+        info['messages'] = sum(c.msgcount for c in conns)
+        info['duration_s'] = reader.duration * 1e-9
+        yield None, None  # info is filled: the caller sizes the overview
+        for conn, _, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            rec = cloud_to_array(msg)
+            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            for name in rec.dtype.names:
+                yield name, (stamp + rec['t'] if name == 't' else rec[name])
+
+
+def _load_bag(path: str, config: SpindleConfig) -> Result:
+    info: dict = {}
+    chunks = _bag_chunks(path, info)
+    next(chunks)
+    # samples from the bag's time span (one block more: the last message's
+    # samples lie after its stamp); an overestimate only coarsens the means
+    rate = config.sensor.daq_rate_hz
+    total = int(math.ceil(info['duration_s'] * rate)) + \
+        int(math.ceil(rate))
+    if info['messages'] == 0:
+        raise ValueError('the truth topic has no messages')
+    return _collect(total, (c for c in chunks if c[0] is not None))
+
+
+def _npy_header(f):
+    """Return (shape, dtype) of an ``.npy`` stream, leaving it at the data."""
+    fmt = np.lib.format
+    version = fmt.read_magic(f)
+    read = {(1, 0): fmt.read_array_header_1_0,
+            (2, 0): fmt.read_array_header_2_0}.get(version)
+    if read is None:
+        raise ValueError(f'unsupported .npy version {version}')
+    shape, fortran, dtype = read(f)
+    if fortran and len(shape) > 1:
+        raise ValueError('a Fortran-ordered array')
+    return shape, dtype
+
+
+def _npz_chunks(path: str):
+    """Yield ``(name, array)`` slices of each npz member, without loading it."""
+    import zipfile
+    with zipfile.ZipFile(path) as archive:
+        members = [m for m in archive.namelist() if m.endswith('.npy')]
+        shapes = {}
+        for member in members:
+            with archive.open(member) as f:
+                shapes[member[:-4]] = _npy_header(f)[0]
+        yield None, shapes
+        for member in members:
+            name = member[:-4]
+            if name not in REQUIRED:
+                continue
+            with archive.open(member) as f:
+                shape, dtype = _npy_header(f)
+                if len(shape) != 1 or dtype.hasobject:
+                    raise ValueError(f'signal {name!r} is not a 1-D array')
+                left = shape[0]
+                while left > 0:
+                    n = min(NPZ_SLICE, left)
+                    data = f.read(n * dtype.itemsize)
+                    if len(data) < n * dtype.itemsize:
+                        raise ValueError(f'signal {name!r} is truncated')
+                    yield name, np.frombuffer(data, dtype=dtype)
+                    left -= n
+
+
+def load_result(path: str, config: Optional[SpindleConfig] = None
+                ) -> Result:
+    """
+    Return the :class:`Result` of a bag directory or an npz file.
+
+    Streamed: memory is bounded by :data:`HEAD_SAMPLES` and
+    :data:`OVERVIEW_POINTS`, not by the length of the run.
+    """
+    config = config or SpindleConfig()
     if os.path.isdir(path):
-        from ..recording import read_truth
-        return _checked(read_truth(path))
-    with np.load(path) as data:
-        return _checked({name: np.asarray(data[name], dtype=float)
-                         for name in data.files})
+        return _load_bag(path, config)
+    chunks = _npz_chunks(path)
+    _, shapes = next(chunks)
+    total = max((s[0] for s in shapes.values() if len(s) == 1), default=0)
+    return _collect(total, chunks)
 
 
 def _checked(data: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
     missing = [s for s in REQUIRED if s not in data]
     if missing:
         raise ValueError(f'not a batch result: no signal {missing[0]!r}')
+    lengths = {len(data[s]) for s in REQUIRED}
+    if len(lengths) != 1:
+        raise ValueError('the signals have different lengths (a truncated '
+                         'file?)')
     return data
 
 
@@ -129,6 +310,8 @@ class Analysis:
 
     def __init__(self, data: Dict[str, np.ndarray], config: SpindleConfig):
         self.data = data
+        # the whole run (block means past HEAD_SAMPLES) for full-length curves
+        self.overview = getattr(data, 'overview', data)
         self.config = config
         t = data['t']
         self.rate = 1.0 / (t[1] - t[0]) if len(t) > 1 else \
@@ -210,10 +393,12 @@ def _mask(t, window):
 
 def draw_speed(ax, an: Analysis) -> None:
     """Fig. 6: motor speed vs time with T_L."""
-    t, d = an.data['t'], an.data
+    d = an.overview
+    t = d['t']
     ax.plot(t, d['motor_speed'] * RPM, color='0.75', lw=0.6,
-            label='motor speed')
-    ax.plot(t, an.speed_avg * RPM, color='C0', lw=1.4,
+            label='motor speed' if d is an.data else
+            f'motor speed ({getattr(an.data, "factor", 1)}-sample means)')
+    ax.plot(an.data['t'], an.speed_avg * RPM, color='C0', lw=1.4,
             label=f'{SPEED_AVERAGE * 1e3:g} ms average')
     ax.plot(t, np.abs(d['spindle_speed']) * RPM, color='C2', lw=1.0,
             label='spindle speed |N2|')
@@ -231,7 +416,7 @@ def draw_speed(ax, an: Analysis) -> None:
 
 def draw_torques(ax, an: Analysis) -> None:
     """Fig. 7: motor and load torque vs motor speed, with eq. 19."""
-    d = an.data
+    d = an.overview
     speed = d['motor_speed'] * RPM
     step = max(1, len(speed) // 20000)  # a readable, light scatter
     ax.plot(speed[::step], d['motor_torque'][::step], '.', ms=1.5,
@@ -251,7 +436,8 @@ def draw_torques(ax, an: Analysis) -> None:
 
 def draw_stiffness(ax, an: Analysis, window=None) -> None:
     """Fig. 8: mesh stiffness vs time (optionally a zoom window)."""
-    t, k = an.data['t'], an.data['mesh_stiffness']
+    d = an.data if window else an.overview
+    t, k = d['t'], d['mesh_stiffness']
     m = _mask(t, window) if window else slice(None)
     ax.plot(t[m] * 1e3, k[m] / 1e6, color='C4', lw=0.8)
     ax.set_xlabel('time [ms]')
@@ -261,7 +447,8 @@ def draw_stiffness(ax, an: Analysis, window=None) -> None:
 
 def draw_rb1(ax, an: Analysis, window=None, channel='rb1_y') -> None:
     """Fig. 9: RB1 displacement with the transient/steady windows."""
-    t, x = an.data['t'], an.data[channel]
+    d = an.data if window else an.overview
+    t, x = d['t'], d[channel]
     m = _mask(t, window) if window else slice(None)
     ax.plot(t[m], x[m] * 1e6, color='C0', lw=0.6)
     if window is None:
@@ -308,7 +495,8 @@ def draw_spectrum(ax, an: Analysis) -> None:
 def draw_signal(ax, an: Analysis, name: str, scale: float, label: str,
                 window=None, color='C0') -> None:
     """Figs. 11-12: a truth signal vs time (optionally a window)."""
-    t, x = an.data['t'], an.data[name]
+    d = an.data if window else an.overview
+    t, x = d['t'], d[name]
     m = _mask(t, window) if window else slice(None)
     tt = t[m] * (1e3 if window else 1.0)
     ax.plot(tt, x[m] * scale, color=color, lw=0.7)
@@ -452,6 +640,8 @@ def make_figures(data: Dict[str, np.ndarray], config: SpindleConfig,
 
     t0, t1 = float(data['t'][0]), float(data['t'][-1])
     start_zoom = (t0, t0 + min(0.06, t1 - t0))
+    # the whole run's end (past the head when the run is longer)
+    t_end = max(t1, float(an.overview['t'][-1]))
     steady_zoom = _steady_zoom(an)
 
     fig, ax = plt.subplots(figsize=(8, 4.5), layout='constrained')
@@ -535,7 +725,7 @@ def make_figures(data: Dict[str, np.ndarray], config: SpindleConfig,
     draw_spectrogram(axes[7], an)
     draw_order_map(axes[8], an)
     tl = f'T_L = {an.t_l * 1e3:.0f} ms, ' if an.t_l is not None else ''
-    fig.suptitle(f'spindle_sim_ros run: {t1 - t0:.2f} s simulated, {tl}'
+    fig.suptitle(f'spindle_sim_ros run: {t_end - t0:.2f} s simulated, {tl}'
                  f'mesh frequency {an.mesh_hz:.1f} Hz, spectrum peak '
                  f'{an.peak_hz:.1f} Hz', fontsize='x-large')
     save(fig, 'summary')
@@ -550,6 +740,17 @@ def default_outdir(result: str) -> str:
     base = os.path.normpath(result)
     root, ext = os.path.splitext(base)
     return (root if ext == '.npz' else base) + '_figures'
+
+
+def _unreadable():
+    """Return the exceptions a damaged bag or npz raises while read."""
+    import struct
+    import zipfile
+
+    from rosbags.highlevel import AnyReaderError
+    from rosbags.rosbag2 import ReaderError
+    return (ValueError, OSError, KeyError, EOFError, struct.error,
+            zipfile.BadZipFile, AnyReaderError, ReaderError)
 
 
 def main(argv=None) -> int:
@@ -576,15 +777,17 @@ def main(argv=None) -> int:
     if args.npz and os.path.isdir(args.result):
         fail(f'--npz: {args.result} is a directory (a bag)')
     config: Optional[SpindleConfig] = None
+    UNREADABLE = _unreadable()  # noqa: N806
     if os.path.isdir(args.result) and not (args.params or args.assignments):
         from ..recording import read_config
         config = read_config(args.result)
     if config is None:
         config = config_from_args(args)
     try:
-        data = load_result(args.result)
-    except (ValueError, OSError, KeyError) as err:
-        fail(f'{args.result}: {err}'.splitlines()[0], code=1)
+        data = load_result(args.result, config)
+    except UNREADABLE as err:
+        fail(f'{args.result}: cannot read: {err or type(err).__name__}'
+             .splitlines()[0], code=1)
     if len(data['t']) < 64:
         fail(f'{args.result}: only {len(data["t"])} samples; need at least '
              '64', code=1)

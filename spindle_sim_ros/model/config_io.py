@@ -117,7 +117,39 @@ def rcl_scalar(text: str) -> Any:
     return text
 
 
-class RclLoader(yaml.SafeLoader):
+class NoAliasLoader(yaml.SafeLoader):
+    """
+    A safe loader that refuses aliases (``*name``).
+
+    rcl's parameter parser refuses them too ("Will not support aliasing");
+    and a few lines of nested aliases stand for an exponentially large
+    document that no error message or flattening should walk.
+    """
+
+    def compose_node(self, parent, index):
+        """Compose a node; raise a ComposerError on an alias."""
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.composer.ComposerError(
+                None, None, f'alias *{event.anchor} refused (aliases are not '
+                'supported)', event.start_mark)
+        return super().compose_node(parent, index)
+
+
+def safe_load_text(text: str, loader=NoAliasLoader) -> Any:
+    """
+    Return a YAML document, raising only yaml.YAMLError.
+
+    A document nested too deeply for the parser's recursion comes out as
+    a YAMLError too, not a RecursionError.
+    """
+    try:
+        return yaml.load(text, Loader=loader)  # noqa: S506 - safe loaders
+    except RecursionError:
+        raise yaml.YAMLError('nested too deeply') from None
+
+
+class RclLoader(NoAliasLoader):
     """A PyYAML loader that types plain scalars as rcl does (see above)."""
 
     def construct_rcl_scalar(self, node: yaml.ScalarNode) -> Any:
@@ -157,7 +189,7 @@ def load_parameter_yaml(path: str) -> Any:
     try:
         with open(path, 'rb') as f:
             text = f.read().decode('utf-8')
-        return yaml.load(text, Loader=RclLoader)  # noqa: S506 - safe loader
+        return safe_load_text(text, RclLoader)
     except UnicodeDecodeError as err:
         raise ParameterError('--params', path, 'cannot read: not UTF-8 '
                              f'(byte {err.start})') from None

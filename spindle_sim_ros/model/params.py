@@ -39,6 +39,13 @@ from typing import Any, Dict, Iterable, Iterator, Mapping, Tuple
 from .growth import LAWS
 
 
+def one_line(text: str) -> str:
+    """Return ``text`` with newlines and other control characters escaped."""
+    if text.isprintable():
+        return text
+    return ''.join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 class ParameterError(ValueError):
     """A parameter value that is not allowed; the message is one line."""
 
@@ -46,7 +53,9 @@ class ParameterError(ValueError):
         self.name = name
         self.value = value
         self.reason = reason
-        super().__init__(f'parameter {name}={value!r}: {reason}')
+        # one line whatever a file's keys hold (a name with a newline)
+        shown = name if str(name).isprintable() else repr(name)
+        super().__init__(one_line(f'parameter {shown}={value!r}: {reason}'))
 
 
 def spec(default, units: str, description: str, lo=None, hi=None,
@@ -76,6 +85,63 @@ def spec(default, units: str, description: str, lo=None, hi=None,
     return field(default=default, metadata={
         'units': units, 'description': description, 'lo': lo, 'hi': hi,
         'runtime': runtime, 'lo_open': lo_open, 'choices': tuple(choices)})
+
+
+# -- loads: one set of bounds, however a load enters -------------------------
+#
+# A load reaches the model as a parameter (load.torque, the eq. 16-17 cut of
+# cutting.*: --params, --set, ros2 param set, a scenario's set/cutting
+# event) or as a command (cmd/load_torque, cmd/cutting, a scenario's
+# load_torque/cutting event). These bounds are the one definition all of
+# them check against (the node's cmd topics, model.scenario, and
+# check_consistency for the parameters).
+
+#: largest load or cutting torque on the spindle, N m, each of them (the
+#: loads oppose the rotation, so >= 0): 20 times the motor's rated torque
+#: at the spindle (Tf z2/z1 = 20 N m), far past what it can hold
+MAX_TORQUE = 200.0
+#: largest cutting force component |F_tg|, |F_N|, N: 125 times the
+#: default cut's 800 N (eq. 16 at h = 0.2 mm, w = 2 mm)
+MAX_CUTTING_FORCE = 1e5
+#: :class:`~spindle_sim_ros.model.simulator.Commands` field -> (lo, hi,
+#: units) of every commanded load
+LOAD_BOUNDS = {
+    'load_torque': (0.0, MAX_TORQUE, 'N m'),
+    'cutting_torque': (0.0, MAX_TORQUE, 'N m'),
+    'cutting_force_tangential': (-MAX_CUTTING_FORCE, MAX_CUTTING_FORCE, 'N'),
+    'cutting_force_normal': (-MAX_CUTTING_FORCE, MAX_CUTTING_FORCE, 'N'),
+}
+
+
+def load_violation(name: str, value: Any) -> Any:
+    """
+    Check one commanded load against :data:`LOAD_BOUNDS`.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`LOAD_BOUNDS`.
+    value : float
+        The load, N or N m.
+
+    Returns
+    -------
+    str or None
+        Why it is refused (one line), or None when it is allowed.
+
+    """
+    lo, hi, units = LOAD_BOUNDS[name]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return f'{value!r}: expected a number in [{lo:g}, {hi:g}] {units}'
+    try:
+        value = float(value)
+    except OverflowError:  # an int beyond the doubles (10**400)
+        return f'a number beyond {hi:g} {units}'
+    if not math.isfinite(value):
+        return f'{value} is not finite'
+    if not lo <= value <= hi:
+        return f'{value:g} {units} outside [{lo:g}, {hi:g}] {units}'
+    return None
 
 
 @dataclass(frozen=True)
@@ -112,7 +178,8 @@ class LoadParams:
         'shaft (not in the paper; calibrated for 1440 rpm steady motor '
         'speed)', 0.0, 1.0, runtime=True)
     torque: float = spec(0.0, 'N m', 'extra load torque on the spindle, '
-                         'opposing its rotation', 0.0, 200.0, runtime=True)
+                         'opposing its rotation', 0.0, MAX_TORQUE,
+                         runtime=True)
     reversal_speed: float = spec(
         0.5, 'rad/s', 'speed below which a constant load torque fades '
         'out (tanh), so a load at rest does not drive the spindle backward',
@@ -849,7 +916,7 @@ def coerce(info: FieldInfo, value: Any) -> Any:
     try:
         # text from the command line converts as numbers do
         number = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # 10**400: Overflow
         raise ParameterError(info.name, value,
                              f'expected a number in {info.range_text()}'
                              ) from None
@@ -892,6 +959,23 @@ def check_consistency(config: SpindleConfig) -> None:
         raise ParameterError('fault.gear_tooth', f.gear_tooth,
                              f'the {f.gear_wheel} has {teeth} teeth '
                              f'(0 ... {teeth - 1})')
+    cut = config.cutting
+    if cut.enabled:
+        # the eq. 16-17 cut is a load like cmd/cutting: the same bounds
+        from .drive import cutting_forces
+        ft, fn = cutting_forces(cut.chip_thickness, cut.width, cut.kt,
+                                cut.kn)
+        if max(ft, fn) > MAX_CUTTING_FORCE:
+            raise ParameterError(
+                'cutting.kt' if ft >= fn else 'cutting.kn',
+                cut.kt if ft >= fn else cut.kn,
+                f'the eq. 16-17 cut gives F_tg = {ft:.4g} N, F_N = '
+                f'{fn:.4g} N, beyond {MAX_CUTTING_FORCE:g} N')
+        if ft * cut.tool_radius > MAX_TORQUE:
+            raise ParameterError(
+                'cutting.tool_radius', cut.tool_radius,
+                f'the eq. 16-17 cutting torque F_tg r = '
+                f'{ft * cut.tool_radius:.4g} N m is beyond {MAX_TORQUE:g} N m')
     s = config.sensor
     ratio = s.daq_rate_hz / s.imu_rate_hz
     if abs(ratio - round(ratio)) > 1e-9:

@@ -27,7 +27,8 @@ A scenario is a YAML file::
       - {t: 1.0, cutting: off}
       - {t: 1.0, stop: true}                  # de-energise: coast-down
 
-Each event has a time ``t`` (s, >= 0) and exactly one action:
+Each event has a time ``t`` (s, 0 <= t <= :data:`MAX_TIME`) and exactly
+one action:
 
 ``start`` / ``stop``
     Energise / de-energise the motor (value ``true`` or empty).
@@ -41,6 +42,11 @@ Each event has a time ``t`` (s, >= 0) and exactly one action:
     commanded wrench of ``cmd/cutting``.
 ``load_torque``
     Extra load torque on the spindle, N m (``cmd/load_torque``).
+
+Loads (``load_torque`` and the wrench keys of ``cutting``) have the bounds
+of the ``cmd/*`` topics, :data:`~spindle_sim_ros.model.params.LOAD_BOUNDS`;
+the eq. 16-17 cut those of
+:func:`~spindle_sim_ros.model.params.check_consistency`.
 ``supply_frequency``
     Supply frequency, Hz; ``null`` goes back to ``motor.supply_frequency``.
 ``set``
@@ -64,7 +70,9 @@ from typing import Any, Callable, Dict, Iterator, List, Optional, Tuple
 import numpy as np
 import yaml
 
-from .params import all_fields, coerce, ParameterError, SpindleConfig
+from .config_io import safe_load_text
+from .params import all_fields, coerce, load_violation, one_line, \
+    ParameterError, SpindleConfig
 from .simulator import Block, Commands, SpindleModel, SpindleState
 
 #: wrench keys of a ``cutting`` event -> :class:`Commands` field
@@ -77,10 +85,20 @@ ACTIONS = ('start', 'stop', 'cutting', 'load_torque', 'supply_frequency',
            'set')
 #: commands before the first event: motor off, at rest
 INITIAL_COMMANDS = Commands(motor_on=False)
+#: latest event time and longest scenario duration, s (31.7 years). Sample
+#: k sits at k / rate with k an int64 and found by float arithmetic
+#: (:func:`event_sample`): that needs k <= 2^53 (every integer exact in a
+#: double), i.e. t <= 2^53 / 200 kHz (the highest sensor.daq_rate_hz) =
+#: 4.5e10 s; 1e9 s keeps a factor 45 from it. Beyond 2^53, k / rate stops
+#: changing with k and the search for the sample never ends.
+MAX_TIME = 1e9
 
 
 class ScenarioError(ValueError):
     """A scenario that cannot be run; the message is one line."""
+
+    def __init__(self, message: str):
+        super().__init__(one_line(message))
 
 
 @dataclass(frozen=True)
@@ -158,8 +176,11 @@ def load_scenario(path: str, config: Optional[SpindleConfig] = None
 
     """
     try:
-        with open(path, encoding='utf-8') as f:
-            doc = yaml.safe_load(f)
+        with open(path, 'rb') as f:
+            doc = safe_load_text(f.read().decode('utf-8'))
+    except UnicodeDecodeError as err:
+        raise ScenarioError(f'scenario {path}: cannot read: not UTF-8 (byte '
+                            f'{err.start})') from None
     except (OSError, yaml.YAMLError) as err:
         first = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise ScenarioError(f'scenario {path}: cannot read: {first}') from None
@@ -201,9 +222,9 @@ def parse_scenario(doc: Any, source: str = '<scenario>',
     duration = doc.get('duration')
     if duration is not None:
         duration = _number(duration)
-        if duration is None or not duration > 0:
+        if duration is None or not 0 < duration <= MAX_TIME:
             raise bad(f'duration={doc["duration"]!r}: expected a positive '
-                      'number of seconds')
+                      f'number of seconds, at most {MAX_TIME:g}')
     raw_events = doc.get('events')
     if raw_events is None:
         raw_events = []
@@ -235,7 +256,7 @@ def _number(value: Any) -> Optional[float]:
         return None
     try:
         number = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # 10**400: Overflow
         return None
     return number if math.isfinite(number) else None
 
@@ -247,9 +268,9 @@ def _parse_event(n: int, raw: Any) -> Event:
     if 't' not in raw:
         raise _EventError(f'event {n}: missing its time t (s)')
     t = _number(raw['t'])
-    if t is None or t < 0:
-        raise _EventError(f'event {n}: t={raw["t"]!r}: expected a time >= 0'
-                          ' in seconds')
+    if t is None or not 0 <= t <= MAX_TIME:
+        raise _EventError(f'event {n}: t={raw["t"]!r}: expected a time in '
+                          f'[0, {MAX_TIME:g}] s')
     actions = [k for k in raw if k != 't']
     if len(actions) != 1 or actions[0] not in ACTIONS:
         what = ', '.join(map(str, actions)) or 'none'
@@ -269,11 +290,7 @@ def _parse_event(n: int, raw: Any) -> Event:
             raise fail(f'{value!r}: expected true (or nothing)')
         commands['motor_on'] = action == 'start'
     elif action == 'load_torque':
-        number = _number(value)
-        if number is None or abs(number) > 1e4:
-            raise fail(f'{value!r}: expected a finite torque in N m '
-                       '(|T| <= 1e4)')
-        commands['load_torque'] = number
+        commands['load_torque'] = _load('load_torque', value, fail)
     elif action == 'supply_frequency':
         if value is None:
             commands['supply_frequency'] = None
@@ -309,11 +326,8 @@ def _parse_cutting(value, commands, parameters, fail) -> None:
                    f'{", ".join(CUTTING_PARAMETERS + tuple(CUTTING_COMMANDS))}')
     for key, val in value.items():
         if key in CUTTING_COMMANDS:
-            number = _number(val)
-            if number is None or abs(number) > 1e6:
-                raise fail(f'{key}={val!r}: expected a finite number '
-                           '(N or N m, |value| <= 1e6)')
-            commands[CUTTING_COMMANDS[key]] = number
+            commands[CUTTING_COMMANDS[key]] = _load(
+                CUTTING_COMMANDS[key], val, fail, key)
         elif key in CUTTING_PARAMETERS:
             parameters.update(_parameters({f'cutting.{key}': val}, fail))
         else:
@@ -321,6 +335,17 @@ def _parse_cutting(value, commands, parameters, fail) -> None:
                        f'{", ".join(CUTTING_PARAMETERS + tuple(CUTTING_COMMANDS))})')
     if any(key in CUTTING_PARAMETERS for key in value):
         parameters['cutting.enabled'] = True
+
+
+def _load(name: str, value: Any, fail, key: Optional[str] = None) -> float:
+    """Return a commanded load within LOAD_BOUNDS, or raise ``fail``."""
+    number = _number(value)
+    why = load_violation(name, value if number is None else number)
+    if number is None and why is None:
+        why = f'{value!r}: expected a finite number'
+    if why is not None:
+        raise fail(f'{key}: {why}' if key else why)
+    return number
 
 
 def _parameters(values: Dict[str, Any], fail) -> Dict[str, Any]:
@@ -371,7 +396,16 @@ def event_sample(time: float, rate: float) -> int:
     ``t`` of ``batch --npz`` give it), so ``t = 0.01`` at 1000 Hz is sample
     10, although ``0.01 * 1000`` in exact arithmetic on the float 0.01 is
     a hair above 10. The float product is only the first guess.
+
+    Raises
+    ------
+    ValueError
+        When ``time`` is not in [0, :data:`MAX_TIME`] (beyond it the
+        search would not end: see :data:`MAX_TIME`).
+
     """
+    if not 0.0 <= time <= MAX_TIME:
+        raise ValueError(f'event time {time!r} s outside [0, {MAX_TIME:g}]')
     k = max(0, math.ceil(time * rate))
     while k > 0 and (k - 1) / rate >= time:
         k -= 1

@@ -37,7 +37,7 @@ import numpy as np
 import scipy.linalg
 
 from .bearing import linearised_stiffness
-from .params import SpindleConfig
+from .params import ParameterError, SpindleConfig
 
 DOF_NAMES = ('th11', 'x1', 'y1', 'th12', 'th21', 'x2', 'y2', 'th22')
 TH11, X1, Y1, TH12, TH21, X2, Y2, TH22 = range(8)
@@ -104,12 +104,21 @@ def build_structure(config: SpindleConfig) -> Structure:
     # along it; each bearing carries that static load (eq. 9-10)
     loa = np.array([np.sin(alpha), np.cos(alpha)])
     contact = np.deg2rad(bp.contact_angle)
-    k_rb1 = linearised_stiffness(-bp.static_load * loa, bp.n_balls,
-                                 bp.hertz_constant_rb1, bp.clearance_rb1,
-                                 contact)
-    k_rb2 = linearised_stiffness(bp.static_load * loa, bp.n_balls,
-                                 bp.hertz_constant_rb2, bp.clearance_rb2,
-                                 contact)
+    k_rb = []
+    for name, sign in (('rb1', -1.0), ('rb2', 1.0)):
+        clearance = getattr(bp, f'clearance_{name}')
+        try:
+            k_rb.append(linearised_stiffness(
+                sign * bp.static_load * loa, bp.n_balls,
+                getattr(bp, f'hertz_constant_{name}'), clearance, contact))
+        except RuntimeError:  # the static deflection's Newton iteration
+            raise ParameterError(
+                f'bearing.clearance_{name}', clearance, 'the bearing cannot '
+                'be linearised (eq. 9-10): its static deflection at '
+                f'bearing.static_load = {bp.static_load:g} N does not '
+                'converge; lower the clearance or raise the static load'
+            ) from None
+    k_rb1, k_rb2 = k_rb
     k0 = np.zeros((8, 8))
     k0[X1:Y1 + 1, X1:Y1 + 1] = k_rb1
     k0[X2:Y2 + 1, X2:Y2 + 1] = k_rb2
