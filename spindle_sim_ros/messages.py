@@ -518,7 +518,9 @@ class BlockEncoder:
 
         """
         index, y = self.decimator.process(readings)
-        times = sample_times_ns(index + self._offset, self.rate)
+        #: DAQ sample index of each Imu message of the last block
+        self.imu_index = index + self._offset
+        times = sample_times_ns(self.imu_index, self.rate)
         return tuple(
             ImuSamples(f'accel/{sensor}', self.imu[sensor].encode(
                 times, y[:, 2 * k], y[:, 2 * k + 1]), self.imu[sensor].raw)

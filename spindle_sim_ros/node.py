@@ -35,6 +35,8 @@ error is counted (``tick_errors``), logged and reported as ERROR, and the
 block is tried again on the next tick.
 """
 
+import sys
+
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, \
@@ -48,6 +50,7 @@ from .indicator_topics import IndicatorEncoder
 from .model import Commands, NumericalError, ParameterError, SpindleModel
 from .pacing import Pacer, RESYNC, WAIT
 from .private_api import raw_publisher
+from .publish_schedule import PublishSchedule
 from .reporting import Reporter
 from .ros_params import ParameterGate, StartupError
 from .startup import NODE_NAME, run, scenario_runner
@@ -112,7 +115,18 @@ class SpindleSimNode(Node):
             self.commands = Commands(motor_on=self.params.autostart)
             self.state = self.model.initial_state(self.commands)
         self.pacer = Pacer(rate, self.params.block_size,
-                           self.params.real_time_factor, self.params.max_lag)
+                           self.params.real_time_factor, self.params.max_lag,
+                           look_ahead=self.params.look_ahead)
+        # with a look-ahead every message leaves at its due time from
+        # this thread's queue (without, blocks are published when computed)
+        self.schedule = PublishSchedule(
+            self.pacer.clock, lambda err: self._failed(
+                f'publishing: {type(err).__name__}: {err}'))
+        if sys.getswitchinterval() > 0.0005:
+            # the publishing thread gets the GIL within 0.5 ms (default
+            # 5 ms) while a block is computed, so an Imu sample is not
+            # held back by the interpreter
+            sys.setswitchinterval(0.0005)
         self.telemetry = Telemetry(
             rate_hz=rate, imu_rate_hz=self.config.sensor.imu_rate_hz,
             gear_teeth=self.config.gear.z1,
@@ -127,6 +141,8 @@ class SpindleSimNode(Node):
         self._reject_log = RateLimitedLog(log.warning)
         self._error_log = RateLimitedLog(log.error)
         self._create_interfaces()
+        if self.params.look_ahead > 0.0:
+            self.schedule.start()
         self._timer = None
         self._start_timer()
         self.reporter = Reporter(self)
@@ -160,7 +176,7 @@ class SpindleSimNode(Node):
         # the Imu streams are serialized bytes, 128 messages per block
         self._raw = {t: raw_publisher(self.pubs[t]) for t in self.pubs
                      if t.startswith('accel/')}
-        self._publish_labels(0, 0.0)
+        self._publish_labels(0, 0.0, None)
         inputs = CommandInput(self, self.telemetry, self._reject_log)
         handlers = {'cmd/cutting': inputs.on_cutting,
                     'cmd/load_torque': inputs.on_load_torque}
@@ -184,8 +200,10 @@ class SpindleSimNode(Node):
         self.telemetry.real_time_factor = params.real_time_factor
         self.telemetry.max_lag_s = self.pacer.max_lag = params.max_lag
         if params.real_time_factor != old.real_time_factor:
+            # the new pace starts where the queued blocks end
             self.pacer.set_real_time_factor(params.real_time_factor,
-                                            self.state.sample_index)
+                                            self.state.sample_index,
+                                            self.schedule.tail)
             self._start_timer()
         if params.status_period != old.status_period:
             self.reporter.restart_status()
@@ -310,8 +328,46 @@ class SpindleSimNode(Node):
         self._publish(block, encoded, extra)
         return True
 
+    def destroy_node(self) -> None:
+        """Stop the publishing thread, then destroy the node."""
+        self.schedule.stop()
+        super().destroy_node()
+
     def _publish(self, block, encoded: messages.EncodedBlock,
                  extra) -> None:
+        """Queue the block's messages, each at its due wall time."""
+        if self.params.look_ahead <= 0.0:
+            self._publish_now(block, encoded, extra)
+            return
+        last = block.start_index + len(block) - 1
+        due = self.pacer.due
+        sends = []  # (due time, send), in due order
+        calls = []
+        for imu in encoded.imu:
+            publish = self._raw.get(imu.topic) if imu.raw else None
+            calls.append((publish or self.pubs[imu.topic].publish,
+                          imu.messages))
+        if calls:
+            # the Imu sample at DAQ index i is due with sample i (at i + 1)
+            for k, index in enumerate(self.encoder.imu_index):
+                sends.append((due(int(index) + 1), _imu_send(calls, k)))
+        block_msgs = [(self.pubs[t], m) for t, m in
+                      encoded.per_block() + tuple(extra.items())]
+        if self.clock_pub is not None:
+            block_msgs.insert(0, (self.clock_pub, self._clock_type(
+                clock=messages.index_to_time(last, block.rate))))
+        self.telemetry.take_block(block, self.run_state.update(
+            block, self.commands, self.model))
+        # the speed at the last sample without its mesh ripple: label
+        # frequencies follow a run-up without lag (fault_labels.label_speed)
+        self._publish_labels(last, label_speed(block['motor_speed']),
+                             block_msgs)
+        sends.append((due(last + 1), _block_send(block_msgs)))
+        self.schedule.push(sends, self.pacer.late_limit)
+
+    def _publish_now(self, block, encoded: messages.EncodedBlock,
+                     extra) -> None:
+        """Publish every message of the block now (no look-ahead)."""
         last = block.start_index + len(block) - 1
         if self.clock_pub is not None:
             self.clock_pub.publish(self._clock_type(
@@ -328,16 +384,37 @@ class SpindleSimNode(Node):
             self.commands)
         # the speed at the last sample without its mesh ripple: label
         # frequencies follow a run-up without lag (fault_labels.label_speed)
-        self._publish_labels(last, label_speed(block['motor_speed']))
+        self._publish_labels(last, label_speed(block['motor_speed']), None)
 
-    def _publish_labels(self, index: int, motor_speed: float) -> None:
-        # fault_labels: at t = 0, then whenever the active faults change
+    def _publish_labels(self, index: int, motor_speed: float,
+                        queue) -> None:
+        # fault_labels: at t = 0, then whenever the active faults change;
+        # appended to ``queue`` (the block's sends) or published now
         rate = self.config.sensor.daq_rate_hz
         labels = current_labels(self.model.config, index / rate, motor_speed)
         if self._labels.changed(labels):
-            self.fault_pub.publish(label_array(
-                labels, messages.index_to_time(index, rate),
-                self.params.hardware_id))
+            msg = label_array(labels, messages.index_to_time(index, rate),
+                              self.params.hardware_id)
+            if queue is None:
+                self.fault_pub.publish(msg)
+            else:
+                queue.append((self.fault_pub, msg))
+
+
+def _imu_send(calls, k: int):
+    """Return a send publishing the ``k``-th Imu message of each sensor."""
+    def send():
+        for publish, msgs in calls:
+            publish(msgs[k])
+    return send
+
+
+def _block_send(pubs):
+    """Return a send publishing ``(publisher, message)`` pairs."""
+    def send():
+        for pub, msg in pubs:
+            pub.publish(msg)
+    return send
 
 
 def main(args=None) -> int:
@@ -346,5 +423,4 @@ def main(args=None) -> int:
 
 
 if __name__ == '__main__':
-    import sys
     sys.exit(main())

@@ -81,6 +81,11 @@ class Pacer:
         Lateness beyond which the pace restarts, s.
     clock : callable, optional
         Steady wall clock, s (default :func:`time.monotonic`).
+    look_ahead : float, optional
+        How far ahead of its due time a block is computed, s (default 0:
+        computed when due). Its messages are published when due (by
+        :class:`~.publish_schedule.PublishSchedule`); lateness, overruns
+        and the lag stay measured against the due time.
 
     Attributes
     ----------
@@ -95,7 +100,9 @@ class Pacer:
 
     def __init__(self, rate_hz: float, block_size: int,
                  real_time_factor: float, max_lag: float,
-                 clock: Callable[[], float] = time.monotonic):
+                 clock: Callable[[], float] = time.monotonic,
+                 look_ahead: float = 0.0):
+        self.look_ahead = float(look_ahead)
         self.rate_hz = float(rate_hz)
         self.block_size = int(block_size)
         self.real_time_factor = float(real_time_factor)
@@ -142,9 +149,10 @@ class Pacer:
         """Whether the schedule has started."""
         return self._anchor is not None
 
-    def anchor(self, index: int) -> None:
-        """Start the schedule now at sample ``index``."""
-        self._anchor = (self.clock(), int(index))
+    def anchor(self, index: int, wall: Optional[float] = None) -> None:
+        """Start the schedule at sample ``index``, at ``wall`` or now."""
+        now = self.clock()
+        self._anchor = (now if wall is None else max(now, wall), int(index))
 
     def due(self, end_index: int) -> float:
         """Return the wall time the sample ``end_index`` is due at, s."""
@@ -152,12 +160,18 @@ class Pacer:
         return wall + (end_index - index) / (self.rate_hz *
                                              self.real_time_factor)
 
-    def set_real_time_factor(self, real_time_factor: float, index: int
-                             ) -> None:
-        """Change the pace from sample ``index`` (the schedule restarts)."""
+    def set_real_time_factor(self, real_time_factor: float, index: int,
+                             wall: Optional[float] = None) -> None:
+        """
+        Change the pace from sample ``index`` (the schedule restarts).
+
+        ``index`` starts at ``wall`` (default now; with a look-ahead the
+        due time of the last sample computed, so the new pace follows the
+        blocks already queued).
+        """
         self.real_time_factor = float(real_time_factor)
         if self.anchored:
-            self.anchor(index)
+            self.anchor(index, wall)
 
     def lateness(self, index: int) -> float:
         """How late the block starting at ``index`` is now, s (< 0: early)."""
@@ -197,14 +211,16 @@ class Pacer:
         block period later, as at start).
         """
         lateness = self.lateness(index)
-        if lateness < -0.5 * self.block_period:
+        if lateness + self.look_ahead < -0.5 * self.block_period:
             return WAIT
         if lateness > self.max_lag:
             self.resyncs += 1
             self.last_resync = Resync(lateness, int(index))
             self.anchor(index)
             return RESYNC
-        if lateness > self.late_limit:
+        if lateness > self.late_limit and not self.look_ahead:
+            # with a look-ahead the publication counts a late block
+            # (PublishSchedule.late), not its computation
             self.overruns += 1
         self._max_lateness = max(self._max_lateness, lateness)
         return RUN

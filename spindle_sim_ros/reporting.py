@@ -101,10 +101,12 @@ class Reporter:
         t.samples = n.state.sample_index
         t.achieved_real_time_factor = self._achieved(self._window)
         self._window = self._mark()
-        t.overruns, t.resyncs = p.overruns, p.resyncs
+        # overruns: blocks computed late, or published late (look-ahead)
+        t.overruns, t.resyncs = p.overruns + n.schedule.late, p.resyncs
         t.last_resync_sample = p.last_resync.sample
         t.last_resync_lag_s = p.last_resync.lag
-        t.max_lateness_s = p.take_max_lateness()
+        t.max_lateness_s = max(p.take_max_lateness(),
+                               n.schedule.take_max_lateness())
         t.lag_s, t.late_limit = p.lag(n.state.sample_index), p.late_limit
         t.rejected_parameters = n.gate.rejected
         duplicates = self.duplicates()

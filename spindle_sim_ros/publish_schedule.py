@@ -1,0 +1,177 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Release of computed messages at their due wall times (issue 14).
+
+The node computes blocks up to a look-ahead ahead of the wall clock and
+hands each block's sends to a :class:`PublishSchedule`: a dedicated thread
+with a steady clock that calls each send when it is due, so the Imu
+streams leave one sample at a time (1600 Hz per sensor at the defaults)
+instead of 64 at once every block, and a stall of the computing thread up
+to the look-ahead costs no late publication.
+
+Sends due within :data:`GROUP` of each other leave in one wake-up: each
+wake costs Python time, so at 1600 Hz two samples (4 messages of two
+sensors) share one, published at most ``GROUP`` early and, on an unloaded
+machine, well under 1 ms late.
+
+No rclpy import: the sends are callables, the clock injectable.
+"""
+
+import collections
+import threading
+import time
+from typing import Callable, Iterable, Tuple
+
+#: s, sends due within this of the first due one leave in the same wake
+GROUP = 0.0007
+#: s, longest sleep while nothing is queued (stop is checked as often)
+IDLE = 0.05
+
+
+class PublishSchedule:
+    """
+    A thread calling queued sends at their due times, in order.
+
+    Parameters
+    ----------
+    clock : callable, optional
+        Steady clock, s (default :func:`time.monotonic`); the due times
+        are on it.
+    on_error : callable, optional
+        Called with an exception a send raised (the schedule goes on).
+
+    Attributes
+    ----------
+    late : int
+        Counted sends (a block's last, see :meth:`push`) called later
+        than their limit after their due time: the late publications.
+    max_lateness : float
+        Worst lateness of a send since :meth:`take_max_lateness`, s.
+
+    """
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic,
+                 on_error: Callable[[Exception], None] = None):
+        self.clock = clock
+        self.on_error = on_error
+        self.late = 0
+        self.max_lateness = 0.0
+        self._queue = collections.deque()
+        self._tail = float('-inf')
+        self._lock = threading.Lock()
+        self._wake = threading.Event()
+        self._stop = False
+        self._thread = None
+
+    @property
+    def tail(self) -> float:
+        """Due time of the last send queued, s (-inf if none yet)."""
+        return self._tail
+
+    def pending(self) -> int:
+        """Return the number of sends not yet called."""
+        return len(self._queue)
+
+    def push(self, sends: Iterable[Tuple[float, Callable[[], None]]],
+             late_limit: float = float('inf')) -> None:
+        """
+        Queue ``(due, send)`` pairs, in due order.
+
+        The last send (a block's end) is counted in :attr:`late` when it
+        is called more than ``late_limit`` s after its due time.
+
+        A due time earlier than one already queued is moved to it: sends
+        leave in the order they were computed (after a change of pace the
+        new schedule may start before the old one's queued end).
+        """
+        with self._lock:
+            tail = self._tail
+            for due, send in sends:
+                tail = max(tail, due)
+                self._queue.append((tail, send, None))
+            if self._queue:
+                due, send, _ = self._queue[-1]
+                self._queue[-1] = (due, send, late_limit)
+            self._tail = tail
+        self._wake.set()
+
+    def run_due(self) -> float:
+        """
+        Call every send due now (within :data:`GROUP`).
+
+        Returns
+        -------
+        float
+            Seconds until the next send is due (:data:`IDLE` if none).
+
+        """
+        q = self._queue
+        now = self.clock()
+        while q:
+            due = q[0][0]
+            if due > now + GROUP:
+                return due - now - GROUP
+            _, send, limit = q.popleft()
+            lateness = now - due
+            if lateness > self.max_lateness:
+                self.max_lateness = lateness
+            if limit is not None and lateness > limit:
+                self.late += 1
+            try:
+                send()
+            except Exception as err:  # noqa: B902 - the stream goes on
+                if self.on_error is not None:
+                    try:
+                        self.on_error(err)
+                    except Exception:  # noqa: B902 - e.g. after shutdown
+                        pass
+            now = self.clock()
+        return IDLE
+
+    def take_max_lateness(self) -> float:
+        """Return the worst lateness since the last call, s; reset it."""
+        worst, self.max_lateness = self.max_lateness, 0.0
+        return worst
+
+    # -- the thread ----------------------------------------------------------
+
+    def start(self) -> None:
+        """Start the publishing thread."""
+        self._thread = threading.Thread(target=self._loop, daemon=True,
+                                        name='publish_schedule')
+        self._thread.start()
+
+    def stop(self, timeout: float = 1.0) -> None:
+        """Stop the thread (queued sends are dropped) and wait for it."""
+        self._stop = True
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+            self._thread = None
+        self._queue.clear()
+
+    def _loop(self) -> None:
+        while not self._stop:
+            wait = self.run_due()
+            if self._stop:
+                return
+            if not self._queue:
+                # nothing queued: sleep until a push (or stop) wakes us
+                self._wake.clear()
+                if not self._queue:
+                    self._wake.wait(IDLE)
+            elif wait > 0:
+                time.sleep(wait)
