@@ -122,11 +122,6 @@ class SpindleSimNode(Node):
         self.schedule = PublishSchedule(
             self.pacer.clock, lambda err: self._failed(
                 f'publishing: {type(err).__name__}: {err}'))
-        if sys.getswitchinterval() > 0.0005:
-            # the publishing thread gets the GIL within 0.5 ms (default
-            # 5 ms) while a block is computed, so an Imu sample is not
-            # held back by the interpreter
-            sys.setswitchinterval(0.0005)
         self.telemetry = Telemetry(
             rate_hz=rate, imu_rate_hz=self.config.sensor.imu_rate_hz,
             gear_teeth=self.config.gear.z1,
@@ -142,6 +137,11 @@ class SpindleSimNode(Node):
         self._error_log = RateLimitedLog(log.error)
         self._create_interfaces()
         if self.params.look_ahead > 0.0:
+            if sys.getswitchinterval() > 0.0005:
+                # the publishing thread gets the GIL within 0.5 ms
+                # (default 5 ms) while a block is computed, so an Imu
+                # sample is not held back by the interpreter
+                sys.setswitchinterval(0.0005)
             self.schedule.start()
         self._timer = None
         self._start_timer()
