@@ -78,7 +78,7 @@ def _figures(stamps, arrivals):
 def test_sensor_data_subscriber_receives_the_imu_samples(start_sim,
                                                          make_probe):
     probe = make_probe(topics=['vibration'])
-    start_sim(*ARGS)
+    sim = start_sim(*ARGS)
     # the first start of a fresh install compiles the numba kernels
     probe.wait_for(lambda: probe.counts['vibration'] >= 3, 120.0,
                    'vibration blocks')
@@ -90,6 +90,7 @@ def test_sensor_data_subscriber_receives_the_imu_samples(start_sim,
     # core (doc/pacing.md). Asserted: well above what the block bursts
     # allow, 0.17 here with look_ahead 0 (the 64 messages of a block in
     # one burst: a depth-10 reader keeps about 10 of them)
+    sim.stop()  # SIGINT: its participant leaves (a kill lingers in DDS)
     assert fraction >= 0.5, (fraction, burst)
 
 
@@ -97,11 +98,12 @@ def test_streams_stay_contiguous_when_published_per_sample(start_sim,
                                                            make_probe):
     probe = make_probe(topics=['vibration', 'truth', 'accel/rb1',
                                'accel/rb2'])
-    start_sim(*ARGS)
+    sim = start_sim(*ARGS)
     probe.wait_for(lambda: probe.counts['vibration'] >= 3, 120.0,
                    'vibration blocks')
     probe.spin(5.0)
     summary = probe.summary()
+    sim.stop()  # SIGINT: its participant leaves (a kill lingers in DDS)
     assert probe.lost() == 0, summary
     # 5 s at real time: 1600 Imu messages a second per sensor
     assert summary['messages']['accel/rb1'] >= 3 * IMU_RATE, summary
@@ -137,7 +139,7 @@ def _first_step(probe, since):
 def test_a_command_shows_within_the_look_ahead_and_one_block(start_sim,
                                                              make_probe):
     probe = make_probe(topics=['truth'], keep=['truth'])
-    start_sim(*ARGS)
+    sim = start_sim(*ARGS)
     probe.wait_for(lambda: probe.counts['truth'] >= 3, 120.0, 'truth')
     pub = probe.publisher('cmd/load_torque')
     probe.wait_for(lambda: pub.get_subscription_count() > 0, 10.0,
@@ -155,4 +157,5 @@ def test_a_command_shows_within_the_look_ahead_and_one_block(start_sim,
     # stated bound: look_ahead + one block; +20 ms for the timer's and the
     # subscription callback's scheduling and DDS delivery on a busy machine
     bound = LOOK_AHEAD + BLOCK_S + 0.02
+    sim.stop()  # SIGINT: its participant leaves (a kill lingers in DDS)
     assert max(delays) <= bound, (delays, bound)
