@@ -18,7 +18,7 @@ Overload: the ``sim`` node while busy loops load every core (issue 6).
 
 Phases, each node in its own process, a checker in this one taking every
 message (the run is :func:`spindle_sim_ros.harness.experiments.overload`;
-``test/test_reliability.py`` runs a short version of it):
+``test/integration/test_reliability.py`` runs a short version of it):
 
 1. a few seconds at real time (the reference);
 2. ``--load-seconds`` of busy-loop processes (``--processes``, default two

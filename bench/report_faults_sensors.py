@@ -16,7 +16,7 @@
 """
 Figures of the fault and sensor models (what doc/faults_and_sensors.md quotes).
 
-The same analyses as ``test/test_faults.py`` and ``test/test_sensors.py``
+The same analyses as ``test/unit/test_faults.py`` and ``test/unit/test_sensors.py``
 (which assert bounds on them), here to print the measured values:
 
 - spall envelope peaks: 1 s of steady state after a 0.3 s run-up, RB1

@@ -40,7 +40,7 @@ Usage::
 DDS stays on loopback in a domain of its own (``ROS_DOMAIN_ID``, default
 derived from the pid). The run itself is
 :func:`spindle_sim_ros.harness.experiments.soak`; the test suite runs a
-2-minute version of it (``test/test_reliability.py``).
+2-minute version of it (``test/integration/test_reliability.py``).
 """
 
 import argparse

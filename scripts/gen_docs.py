@@ -33,7 +33,7 @@ Usage::
     python scripts/gen_docs.py --check    # exit 1 if a table is stale
     python scripts/gen_docs.py --stdout   # print, write nothing
 
-``test/test_docs.py`` fails when the committed file is stale.
+``test/unit/test_docs.py`` fails when the committed file is stale.
 """
 
 import argparse

@@ -36,7 +36,7 @@ diagnostics period, or a slow ``real_time_factor``, is on schedule and not
 "behind" (issue 12.9).
 
 The clock is injectable (a callable returning seconds), so every rule is
-tested without DDS or real time (test/test_pacing.py).
+tested without DDS or real time (test/unit/test_pacing.py).
 """
 
 from dataclasses import dataclass

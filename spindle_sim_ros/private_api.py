@@ -17,7 +17,7 @@ Every use of a private API of rclpy or rosbags, in one place.
 
 Each function here has a fast (or only) path through another library's
 internals and a public fallback, and says which one it took (None, or
-an attribute), so test/test_private_api.py fails when an upgrade of rclpy
+an attribute), so test/integration/test_private_api.py fails when an upgrade of rclpy
 or rosbags silently drops a fast path:
 
 - :func:`parameter_overrides`: ``Node._parameter_overrides`` (rclpy), the

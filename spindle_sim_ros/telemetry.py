@@ -24,8 +24,8 @@ Every block taken also passes the physical plausibility guard
 raises its level to WARN/ERROR and appends its reason to the message.
 The node fills it from its pacer and counters; the bag writer
 (:mod:`spindle_sim_ros.recording`) fills it from the batch run; both then
-publish or write the same keys (test/test_telemetry.py and
-test/test_recording.py check the live and the bag key sets are equal).
+publish or write the same keys (test/unit/test_telemetry.py and
+test/integration/test_recording.py check the live and the bag key sets are equal).
 
 No rclpy import: the levels are the ``diagnostic_msgs/DiagnosticStatus``
 byte values.

@@ -19,7 +19,7 @@ Each starts the node in its own process (:class:`NodeProcess`), checks
 every message with a :class:`StreamChecker` in this process and returns
 its figures as a JSON-ready dict. ``bench/soak.py`` and
 ``bench/overload.py`` run them at full length and print the figures;
-``test/test_reliability.py`` runs short versions and asserts on them.
+``test/integration/test_reliability.py`` runs short versions and asserts on them.
 """
 
 import os

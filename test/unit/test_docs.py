@@ -27,7 +27,8 @@ import re
 
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 DOCS = sorted(glob.glob(os.path.join(ROOT, 'doc', '*.md')))
 
 

@@ -24,7 +24,8 @@ import os
 from ament_pep257.main import main
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 PATHS = ['spindle_sim_ros', 'test', 'scripts', 'bench', 'launch', 'setup.py']
 
 

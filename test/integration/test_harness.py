@@ -38,7 +38,8 @@ from spindle_sim_ros.harness.probe import _numbers, row_of, StreamChecker
 from spindle_sim_ros.harness.streams import decode_imu_batch, StreamAccount
 from spindle_sim_ros.messages import imu_message, index_to_time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 RATE = 25600.0
 BLOCK = 1024
 STEP = 16  # 25600 / 1600 Hz
@@ -222,9 +223,12 @@ def test_unknown_topic_is_refused():
 # -- the layout of test/ and bench/ -------------------------------------------
 
 def _imports(directory):
-    for name in sorted(os.listdir(os.path.join(ROOT, directory))):
+    # every .py below directory (test/unit, test/integration, ...)
+    paths = sorted(os.path.join(d, n) for d, _, names in
+                   os.walk(os.path.join(ROOT, directory)) for n in names)
+    for path in paths:
+        name = os.path.relpath(path, ROOT)
         if name.endswith('.py'):
-            path = os.path.join(ROOT, directory, name)
             with open(path) as f:
                 tree = ast.parse(f.read())
             for node in ast.walk(tree):
@@ -240,6 +244,7 @@ def test_tests_and_benches_do_not_import_each_other():
     # means the code belongs in the package
     assert [(f, m) for f, m in _imports('test')
             if m.split('.')[0] == 'bench'] == []
+    assert any(f.startswith('test/unit/') for f, _ in _imports('test'))
     assert [(f, m) for f, m in _imports('bench')
             if m.split('.')[0] in ('test', 'conftest')] == []
 

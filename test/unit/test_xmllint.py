@@ -32,7 +32,8 @@ import xml.dom.minidom
 from catkin_pkg.package import parse_package
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 MANIFEST = os.path.join(ROOT, 'package.xml')
 
 EXEC_DEPENDS = {'rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs',

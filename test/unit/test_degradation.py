@@ -33,7 +33,7 @@ from spindle_sim_ros.model.faults import active_faults, GROWTH_GRID
 from spindle_sim_ros.model.scenario import load_scenario, ScenarioRunner
 
 RATE = 25600.0
-SCENARIO = os.path.join(os.path.dirname(__file__), '..', 'config',
+SCENARIO = os.path.join(os.path.dirname(__file__), '..', '..', 'config',
                         'scenarios', 'spall_to_failure.yaml')
 
 

@@ -27,7 +27,8 @@ from spindle_sim_ros.node_params import node_fields
 from spindle_sim_ros.startup import node_identity, precheck_params_files, \
     StartupError
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 CONFIG = os.path.join(ROOT, 'config', 'spindle.yaml')
 
 

@@ -29,7 +29,8 @@ from spindle_sim_ros.model.params import ParameterError
 from spindle_sim_ros.model.scenario import event_sample, parse_scenario, \
     ScenarioError
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 RATE = SpindleConfig().sensor.daq_rate_hz
 # the bounds of the cmd/* topics (the node's values before issue 12)
 MAX_TORQUE = 200.0

@@ -443,7 +443,7 @@ def test_labels_follow_a_run_time_change():
 
 def test_scenario_switches_faults_on_and_labels_follow():
     """The example scenario: labels match the parameters in force."""
-    path = os.path.join(os.path.dirname(__file__), '..', 'config',
+    path = os.path.join(os.path.dirname(__file__), '..', '..', 'config',
                         'scenarios', 'faults.yaml')
     scenario = load_scenario(path, SpindleConfig())
     runner = ScenarioRunner(scenario, RATE)

@@ -317,7 +317,8 @@ def node_process(tmp_path, *ros_args):
     import os
     import subprocess
     import sys
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    root = os.path.dirname(os.path.dirname(os.path.dirname(
+        os.path.abspath(__file__))))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [root] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
     path = tmp_path / 'sim.log'

@@ -23,7 +23,8 @@ from spindle_sim_ros.model import Commands, SpindleConfig, SpindleModel
 from spindle_sim_ros.model.scenario import event_sample, load_scenario, \
     parse_scenario, ScenarioError, ScenarioRunner
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 EXAMPLE = os.path.join(REPO, 'config', 'scenarios',
                        'runup_cut_coastdown.yaml')
 

@@ -20,7 +20,8 @@ from typing import Dict, List, Optional, Set
 
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 
 
 def module_files(root: str, package: str) -> Dict[str, str]:

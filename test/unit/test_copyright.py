@@ -32,7 +32,8 @@ import re
 
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 DIRS = ['spindle_sim_ros', 'test', 'bench', 'scripts', 'launch']
 
 COPYRIGHT = re.compile(r'# Copyright \d{4}(-\d{4})? spindle_sim_ros '

@@ -36,7 +36,8 @@ import pytest
 from spindle_sim_ros.model import SIGNALS
 from spindle_sim_ros.recording import read_truth, TOPIC_TYPES
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 EXAMPLE = os.path.join(REPO, 'config', 'scenarios',
                        'runup_cut_coastdown.yaml')
 RATE = 25600.0

@@ -133,7 +133,7 @@ def test_values_have_the_same_keys_every_time():
 
 def test_recording_does_not_import_the_node():
     here = os.path.dirname(os.path.abspath(__file__))
-    path = os.path.join(here, '..', 'spindle_sim_ros', 'recording.py')
+    path = os.path.join(here, '..', '..', 'spindle_sim_ros', 'recording.py')
     tree = ast.parse(open(path, encoding='utf-8').read())
     modules = {n.module for n in ast.walk(tree)
                if isinstance(n, ast.ImportFrom)}

@@ -22,7 +22,8 @@ compiled and its text checked instead.
 import os
 import py_compile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 LAUNCH = os.path.join(ROOT, 'launch', 'spindle.launch.py')
 
 

@@ -35,7 +35,8 @@ from spindle_sim_ros.dataset.manifest import read_manifest
 from spindle_sim_ros.dataset.sweep import expand, load_sweep, SweepError
 import yaml
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 EXAMPLE = os.path.join(REPO, 'config', 'sweeps', 'example.yaml')
 
 #: a small sweep: 2 speeds x (healthy, crack) = 4 runs of 0.25 s

@@ -573,7 +573,7 @@ POISON_AT = 8.0  # s of simulated time
 
 
 def test_diverged_state_reports_error_resets_and_goes_on(sim_exe, tmp_path):
-    # test/poisoned_sim.py, the node with a forced divergence, overwrites
+    # test/integration/poisoned_sim.py, the node with a forced divergence, overwrites
     # the state with NaN at t = 8 s (4 s of wall time), as a diverging
     # integration would (the production node has no such hook)
     node = NodeProcess(['-p', 'status_period:=0.0', '-p',

@@ -30,7 +30,8 @@ import time
 import pytest
 from spindle_sim_ros.model import Commands, SpindleConfig, SpindleModel
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 CRACK = {'fault.gear_kind': 'crack', 'fault.gear_severity': 1.0}
 SCENARIOS = os.path.join(REPO, 'config', 'scenarios')
 

@@ -25,7 +25,8 @@ import pytest
 from spindle_sim_ros.model import SIGNALS
 from spindle_sim_ros.model.calibration import TABLE3_HZ
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 
 
 def run_tool(module, *args):

@@ -30,7 +30,8 @@ from spindle_sim_ros.model.housing import receptance
 from spindle_sim_ros.model.sensors import SensorArray
 from spindle_sim_ros.startup import precheck_params_files
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 PRESET = os.path.join(ROOT, ph.PRESET_PATH)
 DOC = os.path.join(ROOT, 'doc', 'physical.md')
 RATE = 25600

@@ -32,7 +32,8 @@ from conftest import _pin_ros_network
 import pytest
 from spindle_sim_ros import network
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 RUN = os.path.join(ROOT, 'scripts', 'run')
 TEST = os.path.join(ROOT, 'scripts', 'test')
 

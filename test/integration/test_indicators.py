@@ -36,7 +36,8 @@ from scipy import signal, stats
 from spindle_sim_ros import indicators as ind
 from spindle_sim_ros import interface
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
 RATE = 25600.0
 BLOCK = 1024
 FIELDS = [f'{s}_{axis}' for s in interface.SENSOR_NAMES for axis in 'xy']
