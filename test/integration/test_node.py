@@ -157,12 +157,20 @@ def test_vibration_blocks_are_contiguous_at_the_daq_rate(live):
              for chunk in np.array_split(np.arange(len(recv)), 4)]
     slope = np.polyfit(recv[picks], total[picks], 1)[0]
     assert slope == pytest.approx(RATE, rel=5e-3)
-    # the node's own measure in its status lines (the first one includes
-    # the start-up): median within 2 %, one status period being ~25 blocks
+    # the node's own measure in its status lines. The first two windows
+    # hold the start-up and the catch-up after the first block's kernel
+    # load (e.g. [0.34, 2.43, 0.97, 1.03, 0.97] on a quiet machine), so
+    # they are left out. Each line counts whole blocks in a ~1 s window,
+    # so one block more or less (1 in 25: 4 %) moves it by that much (a
+    # median of 0.97 was seen while the slope above held 0.5 %); the
+    # windows follow each other, so their mean telescopes to the span's
+    # rate, within one block over the >= 2 windows used (2 %)
     achieved = [float(m) for m in re.findall(
         r'real-time factor ([0-9.]+) \(requested', live['log'])]
-    assert len(achieved) >= 3
-    assert float(np.median(achieved[1:])) == pytest.approx(1.0, rel=0.02)
+    assert len(achieved) >= 4, achieved
+    steady = achieved[2:]
+    assert all(0.9 <= a <= 1.1 for a in steady), achieved
+    assert float(np.mean(steady)) == pytest.approx(1.0, rel=0.02), achieved
 
 
 def test_accel_streams_at_the_imu_rate_without_loss(live):
