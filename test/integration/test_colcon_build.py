@@ -113,7 +113,22 @@ def test_installed_modal_prints_eight_eigenfrequencies(colcon_install):
     reason='spindle_sim_ros/node.py does not exist yet')
 def test_installed_sim_starts_and_stops_on_sigint(colcon_install):
     exe = os.path.join(colcon_install, PACKAGE, 'lib', PACKAGE, 'sim')
-    proc = subprocess.Popen([exe], env=installed_env(colcon_install),
+    code, text = _run_until_then_sigint([exe], colcon_install,
+                                        '[spindle_sim]')
+    assert code == 0, text
+
+
+def _run_until_then_sigint(cmd, colcon_install, marker):
+    """
+    Run an installed command until a line holds ``marker``, then SIGINT it.
+
+    Returns
+    -------
+    (int, str)
+        Its exit code and everything it printed.
+
+    """
+    proc = subprocess.Popen(cmd, env=installed_env(colcon_install),
                             cwd='/', stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     output = []
@@ -121,20 +136,21 @@ def test_installed_sim_starts_and_stops_on_sigint(colcon_install):
         selector = selectors.DefaultSelector()
         selector.register(proc.stdout, selectors.EVENT_READ)
         deadline = time.monotonic() + 120
-        while not any('[spindle_sim]' in line for line in output):
+        while not any(marker in line for line in output):
             remaining = deadline - time.monotonic()
-            assert remaining > 0, 'no log line from sim:\n' + ''.join(output)
+            assert remaining > 0, f'no {marker!r} line:\n' + ''.join(output)
             if selector.select(timeout=remaining):
                 line = proc.stdout.readline()
-                assert line, 'sim exited early:\n' + ''.join(output)
+                assert line, 'exited early:\n' + ''.join(output)
                 output.append(line)
+        assert proc.poll() is None, ''.join(output)
         proc.send_signal(signal.SIGINT)
         rest, _ = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    assert proc.returncode == 0, ''.join(output) + rest
+    return proc.returncode, ''.join(output) + rest
 
 
 def _launch_command(colcon_install, namespace=''):
@@ -157,30 +173,9 @@ def test_launch_file_command_line_runs_on_the_shipped_params(colcon_install,
                                                              namespace):
     # issue 12.1: the shipped config/spindle.yaml (5e-06 without a dot)
     # made this exact command exit 1 at start
-    proc = subprocess.Popen(_launch_command(colcon_install, namespace),
-                            env=installed_env(colcon_install), cwd='/',
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
-    output = []
-    try:
-        selector = selectors.DefaultSelector()
-        selector.register(proc.stdout, selectors.EVENT_READ)
-        deadline = time.monotonic() + 120
-        # the status line (t=... s) comes once a second from a running node
-        while not any(' t=' in line for line in output):
-            remaining = deadline - time.monotonic()
-            assert remaining > 0, 'no status line:\n' + ''.join(output)
-            if selector.select(timeout=remaining):
-                line = proc.stdout.readline()
-                assert line, 'sim exited early:\n' + ''.join(output)
-                output.append(line)
-        assert proc.poll() is None, ''.join(output)
-        proc.send_signal(signal.SIGINT)
-        rest, _ = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-    text = ''.join(output) + rest
-    assert proc.returncode == 0, text
+    # the status line (t=... s) comes once a second from a running node
+    code, text = _run_until_then_sigint(_launch_command(colcon_install,
+                                                        namespace),
+                                        colcon_install, ' t=')
+    assert code == 0, text
     assert 'expected a' not in text, text
