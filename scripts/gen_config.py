@@ -26,7 +26,6 @@ Usage::
     python scripts/gen_config.py --stdout   # print, write nothing
 """
 
-import argparse
 import importlib
 import os
 import sys
@@ -71,47 +70,11 @@ def generate():
 
 
 def main(argv=None):
-    """
-    Write, check or print the parameter file.
-
-    Parameters
-    ----------
-    argv : list of str, optional
-        Command-line arguments (default ``sys.argv[1:]``).
-
-    Returns
-    -------
-    int
-        0 on success, 1 when ``--check`` finds the file stale.
-
-    """
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    group = parser.add_mutually_exclusive_group()
-    group.add_argument('--check', action='store_true',
-                       help='only compare with the committed file')
-    group.add_argument('--stdout', action='store_true',
-                       help='print the file instead of writing it')
-    args = parser.parse_args(argv)
-    text = generate()
-    if args.stdout:
-        sys.stdout.write(text)
-        return 0
-    if args.check:
-        try:
-            with open(CONFIG_PATH, encoding='utf-8') as f:
-                current = f.read()
-        except OSError:
-            current = None
-        if current != text:
-            print(f'{CONFIG_PATH} is stale: run python scripts/gen_config.py',
-                  file=sys.stderr)
-            return 1
-        return 0
-    os.makedirs(os.path.dirname(CONFIG_PATH), exist_ok=True)
-    with open(CONFIG_PATH, 'w', encoding='utf-8') as f:
-        f.write(text)
-    print(f'wrote {CONFIG_PATH}')
-    return 0
+    """Write, check (``--check``) or print (``--stdout``) the file; 1 if stale."""
+    from spindle_sim_ros.generated_file import generated_file_main
+    return generated_file_main(CONFIG_PATH, generate,
+                               __doc__.splitlines()[1],
+                               'python scripts/gen_config.py', argv)
 
 
 if __name__ == '__main__':

@@ -36,7 +36,6 @@ Usage::
 ``test/unit/test_docs.py`` fails when the committed file is stale.
 """
 
-import argparse
 import os
 import re
 import sys
@@ -137,38 +136,10 @@ def generate() -> str:
 
 
 def main(argv=None) -> int:
-    """
-    Write, check or print doc/interface.md.
-
-    Returns
-    -------
-    int
-        0 on success, 1 when ``--check`` finds a table stale.
-
-    """
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    group = parser.add_mutually_exclusive_group()
-    group.add_argument('--check', action='store_true',
-                       help='only compare with the committed file')
-    group.add_argument('--stdout', action='store_true',
-                       help='print the file instead of writing it')
-    args = parser.parse_args(argv)
-    with open(DOC_PATH, encoding='utf-8') as f:
-        current = f.read()
-    text = render(current)
-    if args.stdout:
-        sys.stdout.write(text)
-        return 0
-    if args.check:
-        if current != text:
-            print(f'{DOC_PATH} is stale: run python scripts/gen_docs.py',
-                  file=sys.stderr)
-            return 1
-        return 0
-    with open(DOC_PATH, 'w', encoding='utf-8') as f:
-        f.write(text)
-    print(f'wrote {DOC_PATH}')
-    return 0
+    """Write, check (``--check``) or print (``--stdout``) the file; 1 if stale."""
+    from spindle_sim_ros.generated_file import generated_file_main
+    return generated_file_main(DOC_PATH, generate, __doc__.splitlines()[1],
+                               'python scripts/gen_docs.py', argv)
 
 
 if __name__ == '__main__':
