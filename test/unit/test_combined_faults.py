@@ -26,12 +26,12 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from spindle_sim_ros.model import kernel, SpindleConfig, SpindleModel
+from spindle_sim_ros.model import kernel, SpindleModel
 from spindle_sim_ros.model.faults import active_faults
 from spindle_sim_ros.model.scenario import parse_scenario, ScenarioRunner
+import steady_runs
 
 RATE = 25600.0
-_RUNS = {}
 
 UNBALANCE = {'fault.unbalance_motor': 2e-4}
 ECCENTRIC = {'fault.eccentricity_wheel': 20e-6}
@@ -44,13 +44,7 @@ WEAR = {'fault.wear_depth': 2e-6}
 
 def steady(values, duration=2.0):
     """Return (model, signals) of ``duration`` s after a 0.3 s run-up."""
-    key = (tuple(sorted(values.items())), duration)
-    if key not in _RUNS:
-        model = SpindleModel(SpindleConfig().replace(**values))
-        state = model.initial_state()
-        model.run(0.3, state=state)
-        _RUNS[key] = model, model.run(duration, state=state)
-    return _RUNS[key]
+    return steady_runs.steady(values, duration)
 
 
 def order_line(values, channel, order, angle='motor_angle'):

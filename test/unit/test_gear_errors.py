@@ -25,22 +25,11 @@ import math
 import numpy as np
 import pytest
 
-from spindle_sim_ros.model import SpindleConfig, SpindleModel
+from spindle_sim_ros.model import SpindleConfig
 from spindle_sim_ros.model.faults import active_faults
+from steady_runs import steady
 
 RATE = 25600.0
-_RUNS = {}
-
-
-def steady(values, duration=1.0):
-    """Return (model, signals) of ``duration`` s after a 0.3 s run-up."""
-    key = (tuple(sorted(values.items())), duration)
-    if key not in _RUNS:
-        model = SpindleModel(SpindleConfig().replace(**values))
-        state = model.initial_state()
-        model.run(0.3, state=state)
-        _RUNS[key] = model, model.run(duration, state=state)
-    return _RUNS[key]
 
 
 def difference_spectrum(values, channel='rb1_ay'):

@@ -25,22 +25,15 @@ import math
 import numpy as np
 import pytest
 
-from spindle_sim_ros.model import SpindleConfig, SpindleModel
 from spindle_sim_ros.model.faults import active_faults
+import steady_runs
 
 RATE = 25600.0
-_RUNS = {}
 
 
 def steady(values, duration=10.0):
     """Return (model, signals) of ``duration`` s after a 1 s run-up."""
-    key = tuple(sorted(values.items()))
-    if key not in _RUNS:
-        model = SpindleModel(SpindleConfig().replace(**values))
-        state = model.initial_state()
-        model.run(1.0, state=state)
-        _RUNS[key] = model, model.run(duration, state=state)
-    return _RUNS[key]
+    return steady_runs.steady(values, duration, run_up=1.0)
 
 
 def peak_frequency(x, lo, hi):

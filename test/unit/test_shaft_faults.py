@@ -31,21 +31,9 @@ import math
 import numpy as np
 import pytest
 
-from spindle_sim_ros.model import kernel, SpindleConfig, SpindleModel
+from spindle_sim_ros.model import kernel, SpindleConfig
 from spindle_sim_ros.model.faults import active_faults, FaultSchedule
-
-_RUNS = {}
-
-
-def steady(values, duration=1.0):
-    """Return (model, signals) of ``duration`` s after a 0.3 s run-up."""
-    key = (tuple(sorted(values.items())), duration)
-    if key not in _RUNS:
-        model = SpindleModel(SpindleConfig().replace(**values))
-        state = model.initial_state()
-        model.run(0.3, state=state)
-        _RUNS[key] = model, model.run(duration, state=state)
-    return _RUNS[key]
+from steady_runs import steady
 
 
 def order_amplitude(x, theta, order):
