@@ -13,12 +13,21 @@
 # limitations under the License.
 
 """
-Live: sim + monitor + score over real DDS (doc/monitor.md).
+Live: sim + monitor + score over real DDS on a 12-run sweep (doc/monitor.md).
 
-Each run starts the ``sim`` node with a fault (or none) and the
-``monitor`` node, each in its own process; this test subscribes to
-``fault_labels`` and ``detections`` as a client, and scores the
-detections against the labels with :func:`spindle_sim_ros.dataset.score`.
+Each run is a ``sim`` node with a fault (or none) and a ``monitor`` node,
+each in its own process, both in the run's namespace (``/live_<run>``),
+as a user runs several spindles; ``PARALLEL`` runs go at once. This test
+subscribes to each run's ``fault_labels`` and ``detections`` as a client
+and scores all detections against the labels with
+:func:`spindle_sim_ros.dataset.score.score`.
+
+The case set is the part of the monitor's scope it detects offline
+(config/sweeps/monitor_tuning.yaml): outer race spalls of RB1 at three
+depths, inner race spalls of RB1 (5 um), pinion tooth cracks (0.3), at
+40 and 50 Hz supply, and healthy runs at four operating conditions; the
+wider case set (RB2, balls, wheel, pits) is scored offline by
+bench/bench_monitor.py, with what it misses.
 """
 
 import time
@@ -32,22 +41,47 @@ from spindle_sim_ros.harness.process import NodeProcess, ros_environment
 from spindle_sim_ros.node import qos
 
 #: simulated seconds per run: the faults start at 1.2 s, the monitor
-#: needs a 1 s window and two hops of confirmation after that
+#: needs a 1 s window and two hops of confirmation after that (0.8-1.05 s
+#: offline), so 3.6 s leaves about 1.3 s of margin for a late detection
 SIM_SECONDS = 3.6
-#: sensor noise as in config/sweeps/monitor.yaml
+#: runs at once: 2 processes each, on a 2-core machine. The sims are
+#: paced at real time; when the machine is loaded they fall behind but
+#: keep simulated time contiguous, so a loaded run is slower, not wrong
+PARALLEL = 3
+#: wall-clock limit per group of runs (a group takes ~15 s when quiet)
+GROUP_TIMEOUT_S = 150.0
+#: sensor noise as in the sweeps of config/sweeps/
 NOISE = ['-p', 'accel.rb1_noise_density:=1.0e-3',
          '-p', 'accel.rb2_noise_density:=1.0e-3']
+
+
+def _bearing(kind, depth):
+    return ['-p', f'fault.bearing_kind:={kind}',
+            '-p', 'fault.bearing_location:=rb1',
+            '-p', f'fault.bearing_depth:={depth}',
+            '-p', 'fault.bearing_onset:=1.2']
+
+
+CRACK = ['-p', 'fault.gear_kind:=crack', '-p', 'fault.gear_tooth:=3',
+         '-p', 'fault.gear_severity:=0.3', '-p', 'fault.gear_onset:=1.2']
+LOAD = ['-p', 'load.torque:=5.0']
+CUT = ['-p', 'cutting.enabled:=true']
+AT_40 = ['-p', 'motor.supply_frequency:=40.0']
+
+#: run name -> sim parameters (the default supply is 50 Hz)
 RUNS = {
     'healthy': [],
-    'outer': ['-p', 'fault.bearing_kind:=outer',
-              '-p', 'fault.bearing_depth:=5.0e-6',
-              '-p', 'fault.bearing_onset:=1.2'],
-    'inner': ['-p', 'fault.bearing_kind:=inner',
-              '-p', 'fault.bearing_depth:=5.0e-6',
-              '-p', 'fault.bearing_onset:=1.2'],
-    'crack': ['-p', 'fault.gear_kind:=crack', '-p', 'fault.gear_tooth:=3',
-              '-p', 'fault.gear_severity:=0.3',
-              '-p', 'fault.gear_onset:=1.2'],
+    'healthy_load': LOAD,
+    'healthy_cut': CUT,
+    'healthy_cut_load_40': CUT + LOAD + AT_40,
+    'outer_1um': _bearing('outer', 1.0e-6),
+    'outer_2_5um': _bearing('outer', 2.5e-6),
+    'outer_5um': _bearing('outer', 5.0e-6),
+    'outer_2_5um_40': _bearing('outer', 2.5e-6) + AT_40,
+    'inner_5um': _bearing('inner', 5.0e-6),
+    'inner_5um_40': _bearing('inner', 5.0e-6) + AT_40,
+    'crack': CRACK,
+    'crack_40': CRACK + AT_40,
 }
 
 
@@ -66,53 +100,80 @@ def _label(values):
     return out
 
 
-def _live_run(name, ros_args, tmp_path):
-    env = ros_environment()
-    sim = NodeProcess(NOISE + ros_args, env,
-                      log=str(tmp_path / f'sim_{name}.log'))
-    mon = NodeProcess([], env, module='spindle_sim_ros.monitor.node',
-                      log=str(tmp_path / f'monitor_{name}.log'))
-    node = rclpy.create_node(f'monitor_client_{name}')
-    labels, dets, last = [], [], [0.0]
-    rows = {r.name: r for r in interface.TOPICS + interface.MONITOR_TOPICS}
-    for topic, sink in (('fault_labels', labels), ('detections', dets)):
-        row = rows[topic]
-        node.create_subscription(
-            interface.message_class(row.type), topic, sink.append,
-            qos(row, 100 if topic == 'detections' else 1))
-    js = rows['joint_states']
-    node.create_subscription(interface.message_class(js.type), js.name,
-                             lambda m: last.__setitem__(0, _stamp(m)),
-                             qos(js, 10))
+class _Run:
+    """One sim + monitor pair in its namespace, and what the client saw."""
+
+    def __init__(self, name, ros_args, node, env, tmp_path):
+        self.name, self.ns = name, f'/live_{name}'
+        remap = ['-r', f'__ns:={self.ns}']
+        self.sim = NodeProcess(NOISE + ros_args + remap, env,
+                               log=str(tmp_path / f'sim_{name}.log'))
+        self.mon = NodeProcess(remap, env,
+                               module='spindle_sim_ros.monitor.node',
+                               log=str(tmp_path / f'monitor_{name}.log'))
+        self.labels, self.dets, self.last = [], [], 0.0
+        rows = {r.name: r for r in interface.TOPICS + interface.MONITOR_TOPICS}
+        for topic, sink in (('fault_labels', self.labels),
+                            ('detections', self.dets)):
+            row = rows[topic]
+            node.create_subscription(
+                interface.message_class(row.type), f'{self.ns}/{topic}',
+                sink.append, qos(row, 100 if topic == 'detections' else 1))
+        js = rows['joint_states']
+        node.create_subscription(interface.message_class(js.type),
+                                 f'{self.ns}/{js.name}', self._on_js,
+                                 qos(js, 10))
+
+    def _on_js(self, msg):
+        self.last = max(self.last, _stamp(msg))
+
+    def stop(self):
+        self.mon.stop()
+        self.sim.stop()
+
+    def truth(self):
+        timeline = []
+        for msg in self.labels:
+            labs = []
+            for values in statuses_to_dicts(msg):
+                lab = _label({k: v for k, v in values.items()
+                              if k != '_name'})
+                lab['name'] = values['_name'].split('/', 1)[-1]
+                labs.append(lab)
+            # labels hold from the start of the block they were evaluated in
+            timeline.append({'t': _stamp(msg), 'labels': labs,
+                             'block_start': max(0.0, _stamp(msg) - 0.04)})
+        return {'run_id': self.name, 'timeline': timeline, 'end': self.last}
+
+    def found(self):
+        out = []
+        for msg in self.dets:
+            for values in statuses_to_dicts(msg):
+                values['run_id'] = self.name
+                out.append(normalise(values, f'{self.name}: detections'))
+        return out
+
+
+def _live_group(names, env, tmp_path):
+    node = rclpy.create_node('monitor_live_client')
+    runs = []
     try:
-        deadline = time.monotonic() + 120.0
-        while last[0] < SIM_SECONDS and time.monotonic() < deadline:
+        runs = [_Run(n, RUNS[n], node, env, tmp_path) for n in names]
+        deadline = time.monotonic() + GROUP_TIMEOUT_S
+        while min(r.last for r in runs) < SIM_SECONDS and \
+                time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
-        # what the monitor sent for the last blocks is still on its way
+        # what the monitors sent for the last blocks is still on its way
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.05)
     finally:
-        mon.stop()
-        sim.stop()
+        for r in runs:
+            r.stop()
         node.destroy_node()
-    assert last[0] >= SIM_SECONDS, f'{name}: sim reached {last[0]} s only'
-    timeline = []
-    for msg in labels:
-        labs = []
-        for values in statuses_to_dicts(msg):
-            lab = _label({k: v for k, v in values.items() if k != '_name'})
-            lab['name'] = values['_name'].split('/', 1)[-1]
-            labs.append(lab)
-        # labels hold from the start of the block they were evaluated in
-        timeline.append({'t': _stamp(msg), 'labels': labs,
-                         'block_start': max(0.0, _stamp(msg) - 0.04)})
-    found = []
-    for msg in dets:
-        for values in statuses_to_dicts(msg):
-            values['run_id'] = name
-            found.append(normalise(values, f'{name}: detections'))
-    return {'run_id': name, 'timeline': timeline, 'end': last[0]}, found
+    for r in runs:
+        assert r.last >= SIM_SECONDS, f'{r.name}: sim reached {r.last} s only'
+    return runs
 
 
 @pytest.fixture
@@ -123,21 +184,33 @@ def ros():
 
 
 def test_sim_monitor_score_live(ros, tmp_path):
-    runs, found = [], []
-    for name, ros_args in RUNS.items():
-        run, dets = _live_run(name, ros_args, tmp_path)
-        runs.append(run)
-        found.extend(dets)
-    report = score(runs, found)
-    print('live score:', {k: report['overall'][k] for k in (
-        'faults', 'tp', 'fn', 'fp', 'detections', 'recall', 'precision')},
-        'delays', {f['run_id']: f['delay_s'] for f in report['faults']},
-        'false', [(d['run_id'], d['kind'], d['location'], round(d['time'], 2))
-                  for d in report['false_detections']])
+    env = ros_environment()
+    names = list(RUNS)
+    runs = []
+    start = time.monotonic()
+    for k in range(0, len(names), PARALLEL):
+        runs.extend(_live_group(names[k:k + PARALLEL], env, tmp_path))
+    wall = time.monotonic() - start
+    report = score([r.truth() for r in runs],
+                   [d for r in runs for d in r.found()])
     overall = report['overall']
-    assert overall['faults'] == 3
-    # the issue's bar: recall >= 0.9 (here: every one of the three faults)
+    print(f'live score ({len(runs)} runs, {wall:.0f} s wall):',
+          {k: overall[k] for k in ('faults', 'tp', 'fn', 'fp', 'detections',
+                                   'recall', 'precision')},
+          'delays s', {f['run_id']: None if f['delay_s'] is None
+                       else round(f['delay_s'], 2) for f in report['faults']},
+          'false', [(d['run_id'], d['kind'], d['location'],
+                     round(d['time'], 2))
+                    for d in report['false_detections']])
+    assert len(runs) >= 12
+    assert overall['faults'] == 8
+    # the issue's bar: recall >= 0.9 (8 faults: every one of them)
     assert overall['recall'] >= 0.9
     # false alarms <= 5 % of the detections
     assert overall['fp'] <= 0.05 * overall['detections']
-    assert not [d for d in found if d['run_id'] == 'healthy']
+    healthy = [d for r in runs if r.name.startswith('healthy')
+               for d in r.found()]
+    assert not healthy, f'alarms in healthy runs: {healthy}'
+    # every fault found within its run, so a delay is printed for each
+    assert all(f['delay_s'] is not None and f['delay_s'] < SIM_SECONDS - 1.2
+               for f in report['faults'])
