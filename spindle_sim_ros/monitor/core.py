@@ -85,8 +85,14 @@ class MonitorParams:
                           'harmonic', 1, 10)
     mesh_harmonics: int = spec(3, '', 'mesh harmonics m scored', 1, 10)
     gear_threshold: float = spec(
-        0.01, '', 'sideband score (mean sideband over mean mesh line '
+        0.004, '', 'sideband score (mean sideband over mean mesh line '
         'amplitude) that detects a gear fault', 1e-6, 1e3)
+    pit_ratio: float = spec(
+        0.9, '', 'a tooth fault is named a pit when its sidebands around '
+        'the mesh harmonics mesh_harmonics + 1 .. 2 mesh_harmonics are at '
+        'least this share of those around 1 .. mesh_harmonics (a pit is '
+        'shorter in the mesh cycle than a crack: its modulation reaches '
+        'higher harmonics), else a crack', 0.0, 100.0)
     odd_ratio: float = spec(
         0.3, '', "a gear is named when the other gear's sideband score is "
         'below this share of its own (else: a shaft modulation, no gear '
@@ -235,9 +241,13 @@ def gear_scores(x: np.ndarray, fs: float, motor_hz: float,
     Returns
     -------
     dict
-        ``{'pinion' | 'wheel': {'score', 'odd', 'frequency_hz'}}``:
-        ``score`` the mean sideband amplitude over all orders k over the
-        mean mesh-line amplitude, ``odd`` the same for odd k only.
+        ``{'pinion' | 'wheel': {'score', 'odd', 'shape',
+        'frequency_hz'}}``: ``score`` the mean sideband amplitude over all
+        orders k over the mean mesh-line amplitude, ``odd`` the same for
+        odd k only, ``shape`` the mean relative sideband level (sidebands
+        over their mesh line) around the harmonics ``M + 1 .. 2 M`` over
+        that around ``1 .. M`` (``M = mesh_harmonics``; 0 when the upper
+        ones are above 0.45 fs).
 
     """
     x = np.asarray(x, dtype=np.float64).reshape(len(x), -1)
@@ -250,6 +260,10 @@ def gear_scores(x: np.ndarray, fs: float, motor_hz: float,
     harmonics = [m * mesh for m in range(1, params.mesh_harmonics + 1)
                  if m * mesh < 0.45 * fs]
     mesh_level = np.mean([_peak(freqs, spec_, f, tol) for f in harmonics])
+    upper = [m * mesh for m in range(params.mesh_harmonics + 1,
+                                     2 * params.mesh_harmonics + 1)]
+    if upper[-1] >= 0.45 * fs:
+        upper = []
     out = {}
     for gear in ('pinion', 'wheel'):
         fg = shaft_frequency(config, gear, 2.0 * math.pi * motor_hz)
@@ -257,7 +271,19 @@ def gear_scores(x: np.ndarray, fs: float, motor_hz: float,
                             for f in harmonics for s in (-1, 1)])
                 for k in range(1, params.sidebands + 1)}
         odd = [v for k, v in side.items() if k % 2]
+
+        def relative(f, fg=fg):
+            # the sidebands of one mesh harmonic over its line
+            line = _peak(freqs, spec_, f, tol)
+            return np.mean([_peak(freqs, spec_, f + s * k * fg, tol)
+                            for k in range(1, params.sidebands + 1)
+                            for s in (-1, 1)]) / line if line > 0 else 0.0
+
+        low = np.mean([relative(f) for f in harmonics])
+        shape = float(np.mean([relative(f) for f in upper]) / low) \
+            if upper and low > 0 else 0.0
         out[gear] = {
+            'shape': shape,
             'score': float(np.mean(list(side.values())) / mesh_level)
             if mesh_level > 0 else 0.0,
             'odd': float(np.mean(odd) / mesh_level) if mesh_level > 0
@@ -308,7 +334,8 @@ def analyse(readings: Dict[str, np.ndarray], fs: float, motor_hz: float,
         gear = None
     if gear == 'pinion':
         score = gears[gear]['score']
-        found.append({'kind': 'crack', 'location': gear,
+        found.append({'kind': _tooth_kind(gears[gear], params),
+                      'location': gear,
                       'characteristic_frequency_hz':
                       gears[gear]['frequency_hz'],
                       'confidence': _confidence(score, params.gear_threshold),
@@ -340,13 +367,22 @@ def analyse(readings: Dict[str, np.ndarray], fs: float, motor_hz: float,
         # race spall of RB1 passed for a wheel crack in some windows)
         found.append(best)
     elif gear == 'wheel':
-        found.append({'kind': 'crack', 'location': gear,
+        found.append({'kind': _tooth_kind(gears[gear], params),
+                      'location': gear,
                       'characteristic_frequency_hz':
                       gears[gear]['frequency_hz'],
                       'confidence': _confidence(wheel['odd'],
                                                 params.gear_threshold),
                       'score': wheel['odd']})
     return found
+
+
+def _tooth_kind(gear: Dict[str, float], params: MonitorParams) -> str:
+    # a crack weakens the tooth over its whole engagement (about 1.6 mesh
+    # periods), a pit only over its single-contact part: the shorter
+    # stiffness loss has the wider spectrum, so a pit's sidebands stay
+    # high around the upper mesh harmonics (doc/monitor.md, the figures)
+    return 'pit' if gear['shape'] >= params.pit_ratio else 'crack'
 
 
 def _confidence(score: float, threshold: float) -> float:

@@ -128,16 +128,21 @@ SWEEP = {
                   'fault.bearing_location': 'rb1',
                   'fault.bearing_depth': 5e-6, 'fault.bearing_onset': 1.2},
         'crack': {'fault.gear_kind': 'crack', 'fault.gear_tooth': 3,
-                  'fault.gear_severity': 0.3, 'fault.gear_onset': 1.2}}},
+                  'fault.gear_severity': 0.3, 'fault.gear_onset': 1.2},
+        'pit': {'fault.gear_kind': 'pit', 'fault.gear_tooth': 3,
+                'fault.gear_severity': 0.3, 'fault.gear_onset': 1.2}}},
     'outputs': ['parquet']}
 
 
-def test_batch_runs_healthy_outer_spall_gear_crack(tmp_path):
+def test_batch_runs_healthy_outer_spall_gear_crack_and_pit(tmp_path):
     build(expand(SWEEP), str(tmp_path), workers=1, progress=False)
     result = monitor_dataset(str(tmp_path), MonitorParams())
     report = score(load_truth(str(tmp_path)), result['detections'])
     per = report['per_kind']
     assert per['outer']['tp'] == 1 and per['crack']['tp'] == 1
+    # a pit is told from a crack by its sidebands at the upper mesh
+    # harmonics (a crack named as a pit, or the reverse, is a false alarm)
+    assert per['pit']['tp'] == 1
     # no false alarm: not on the healthy run, not a wrong kind or place
     assert report['overall']['fp'] == 0
     assert false_alarm_rate(str(tmp_path), MonitorParams(),
