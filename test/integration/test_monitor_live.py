@@ -23,11 +23,11 @@ and scores all detections against the labels with
 :func:`spindle_sim_ros.dataset.score.score`.
 
 The case set is the part of the monitor's scope it detects offline
-(config/sweeps/monitor_tuning.yaml): outer race spalls of RB1 at three
-depths, inner race spalls of RB1 (5 um), pinion tooth cracks (0.3), at
-40 and 50 Hz supply, and healthy runs at four operating conditions; the
-wider case set (RB2, balls, wheel, pits) is scored offline by
-bench/bench_monitor.py, with what it misses.
+(config/sweeps/monitor_tuning.yaml): outer race spalls of RB1 (1 and
+2.5 um), inner race spalls of RB1 (5 um), pinion tooth cracks (0.3) and a
+pit (0.3), at 40 and 50 Hz supply, and healthy runs at four operating
+conditions; the wider case set (RB2, balls, the wheel, smaller faults) is
+scored offline by bench/bench_monitor.py, with what it misses.
 """
 
 import time
@@ -62,8 +62,14 @@ def _bearing(kind, depth):
             '-p', 'fault.bearing_onset:=1.2']
 
 
-CRACK = ['-p', 'fault.gear_kind:=crack', '-p', 'fault.gear_tooth:=3',
-         '-p', 'fault.gear_severity:=0.3', '-p', 'fault.gear_onset:=1.2']
+
+
+def _tooth(kind):
+    return ['-p', f'fault.gear_kind:={kind}', '-p', 'fault.gear_tooth:=3',
+            '-p', 'fault.gear_severity:=0.3', '-p', 'fault.gear_onset:=1.2']
+
+
+CRACK = _tooth('crack')
 LOAD = ['-p', 'load.torque:=5.0']
 CUT = ['-p', 'cutting.enabled:=true']
 AT_40 = ['-p', 'motor.supply_frequency:=40.0']
@@ -76,12 +82,12 @@ RUNS = {
     'healthy_cut_load_40': CUT + LOAD + AT_40,
     'outer_1um': _bearing('outer', 1.0e-6),
     'outer_2_5um': _bearing('outer', 2.5e-6),
-    'outer_5um': _bearing('outer', 5.0e-6),
     'outer_2_5um_40': _bearing('outer', 2.5e-6) + AT_40,
     'inner_5um': _bearing('inner', 5.0e-6),
     'inner_5um_40': _bearing('inner', 5.0e-6) + AT_40,
     'crack': CRACK,
     'crack_40': CRACK + AT_40,
+    'pit': _tooth('pit'),
 }
 
 
