@@ -35,7 +35,10 @@ spectrum of the raw readings; a healthy, perfectly periodic mesh has
 healthy level (``gear_threshold``, calibrated on healthy runs,
 doc/monitor.md). With ``z2 = 2 z1`` the pinion's sidebands coincide
 with the even sidebands of the wheel, so the wheel is named only when
-its odd sidebands (``k`` = 1, 3) are the stronger.
+its odd sidebands (``k`` = 1, 3) are the stronger. A pit is told from
+a crack by the sidebands around the upper mesh harmonics: its stiffness
+loss is shorter in the mesh cycle, so its spectrum is wider
+(``pit_ratio``).
 
 A window is analysed only when the speed varied by less than
 ``max_speed_change`` over it (the lines smear during a run-up). A
