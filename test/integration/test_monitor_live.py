@@ -62,8 +62,6 @@ def _bearing(kind, depth):
             '-p', 'fault.bearing_onset:=1.2']
 
 
-
-
 def _tooth(kind):
     return ['-p', f'fault.gear_kind:={kind}', '-p', 'fault.gear_tooth:=3',
             '-p', 'fault.gear_severity:=0.3', '-p', 'fault.gear_onset:=1.2']
