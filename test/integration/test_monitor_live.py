@@ -41,9 +41,10 @@ from spindle_sim_ros.harness.process import NodeProcess, ros_environment
 from spindle_sim_ros.node import qos
 
 #: simulated seconds per run: the faults start at 1.2 s, the monitor
-#: needs a 1 s window and two hops of confirmation after that (0.8-1.05 s
-#: offline), so 3.6 s leaves about 1.3 s of margin for a late detection
-SIM_SECONDS = 3.6
+#: needs a 1 s window and two hops of confirmation after that (0.55-1.05 s
+#: offline); live delays were up to 1.8 s here (and 3.05 s for a crack in
+#: the earlier 4-run test), so 4.6 s leaves 3.4 s after the onset
+SIM_SECONDS = 4.6
 #: runs at once: 2 processes each, on a 2-core machine. The sims are
 #: paced at real time; when the machine is loaded they fall behind but
 #: keep simulated time contiguous, so a loaded run is slower, not wrong
