@@ -60,6 +60,8 @@ from ..model.params import spec, SpindleConfig
 SENSORS = ('rb1', 'rb2')
 #: bearing fault kind -> the line of bearing_frequencies it shows
 BEARING_LINES = {'outer': 'bpfo', 'inner': 'bpfi', 'ball': 'bsf'}
+#: harmonics of a candidate's series that can explain another's lines
+EXPLAIN_HARMONICS = 10
 
 
 @dataclass(frozen=True)
@@ -204,9 +206,8 @@ def bearing_scores(x: np.ndarray, fs: float, motor_hz: float, sensor: str,
             floor = float(np.median(ses[sel])) if sel.sum() > 4 else 0.0
             # an inner race spall passes through the load zone once per
             # revolution: its lines are the shaft-rate sidebands of BPFI
-            at = (h * f - shaft_hz, h * f + shaft_hz) if kind == 'inner' \
-                else (h * f,)
-            for fa in at:
+            for fa in _series(kind, f, shaft_hz, h)[-len(_series(
+                    kind, f, shaft_hz, 1)):]:
                 tol = max(1.5 * df, 0.01 * fa)
                 k = round(fa / motor_hz)
                 if k >= 1 and abs(fa - k * motor_hz) <= tol + df:
@@ -215,13 +216,37 @@ def bearing_scores(x: np.ndarray, fs: float, motor_hz: float, sensor: str,
                     # would pass for this one, so it has no say
                     continue
                 peak = _peak(freqs, ses, fa, tol)
-                heights.append(peak / floor if floor > 0.0 else 0.0)
+                heights.append((peak / floor if floor > 0.0 else 0.0, fa))
+        heights.sort()
         # the second highest: a spall's impacts give a series of lines, and
         # one line that happens to sit near a bearing frequency is no fault
-        out[kind] = {'score': float(sorted(heights)[-2])
+        out[kind] = {'score': float(heights[-2][0])
                      if len(heights) >= 2 else 0.0,
-                     'frequency_hz': f}
+                     'frequency_hz': f,
+                     'lines': [fa for _, fa in heights[-2:]],
+                     # the lines this fault can put anywhere: its series,
+                     # and that series modulated at the pinion shaft rate
+                     # (its impacts pass through the mesh)
+                     'series': [fb + m * motor_hz for fb in _series(
+                         kind, f, shaft_hz, EXPLAIN_HARMONICS)
+                         for m in (-1, 0, 1)]}
     return out
+
+
+def _series(kind: str, f: float, shaft_hz: float, n: int) -> List[float]:
+    # the lines of a bearing fault up to harmonic n of its frequency f: an
+    # inner race spall passes through the load zone once per revolution,
+    # so its lines are the shaft-rate sidebands of BPFI
+    if kind == 'inner':
+        return [h * f + s * shaft_hz for h in range(1, n + 1)
+                for s in (-1, 1)]
+    return [h * f for h in range(1, n + 1)]
+
+
+def _explained(lines: Sequence[float], series: Sequence[float]) -> bool:
+    # every line within 1 % (or 1.5 Hz) of a line of the other series
+    return all(min(abs(fa - fb) for fb in series) <= max(0.01 * fa, 1.5)
+               for fa in lines)
 
 
 def gear_scores(x: np.ndarray, fs: float, motor_hz: float,
@@ -351,20 +376,32 @@ def analyse(readings: Dict[str, np.ndarray], fs: float, motor_hz: float,
     # accelerometers, and with z2 = 2 z1 the wheel bearing's line families
     # hold the pinion bearing's (2 x BPFI of RB2 is BPFI of RB1), so of
     # the candidates of both sensors the strongest line wins
-    best = None
+    candidates = []
     for sensor in SENSORS:
         scores = bearing_scores(readings[sensor], fs, motor_hz, sensor,
                                 config, params)
         for kind, sc in scores.items():
             threshold = params.inner_threshold if kind == 'inner' \
                 else params.bearing_threshold
-            if sc['score'] >= threshold and (
-                    best is None or sc['score'] > best['score']):
-                best = {'kind': kind, 'location': sensor,
-                        'characteristic_frequency_hz': sc['frequency_hz'],
-                        'confidence': _confidence(sc['score'], threshold),
-                        'score': sc['score']}
+            if sc['score'] >= threshold:
+                candidates.append({
+                    'kind': kind, 'location': sensor,
+                    'characteristic_frequency_hz': sc['frequency_hz'],
+                    'confidence': _confidence(sc['score'], threshold),
+                    'score': sc['score'], 'lines': sc['lines'],
+                    'series': sc['series']})
+    # a candidate whose lines are all lines of another candidate's series,
+    # while the other's are not its own, is that other fault seen through
+    # a coincidence (an RB2 outer race spall passed for RB1's inner race:
+    # BPFI + f1 of RB1 is within 1 % of 4 x BPFO of RB2, 3 x BPFI - f1 of
+    # 10 x BPFO - f1)
+    kept = [a for a in candidates if not any(
+        b is not a and _explained(a['lines'], b['series']) and
+        not _explained(b['lines'], a['series']) for b in candidates)]
+    best = max(kept, key=lambda c: c['score']) if kept else None
     if best is not None:
+        best = {k: v for k, v in best.items() if k not in ('lines',
+                                                           'series')}
         # a bearing fault modulates the mesh at its shaft's rate too, so
         # it explains sidebands at the wheel's rate (seen live: an outer
         # race spall of RB1 passed for a wheel crack in some windows)

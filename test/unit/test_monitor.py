@@ -127,6 +127,10 @@ SWEEP = {
         'outer': {'fault.bearing_kind': 'outer',
                   'fault.bearing_location': 'rb1',
                   'fault.bearing_depth': 5e-6, 'fault.bearing_onset': 1.2},
+        'outer_rb2': {'fault.bearing_kind': 'outer',
+                      'fault.bearing_location': 'rb2',
+                      'fault.bearing_depth': 5e-6,
+                      'fault.bearing_onset': 1.2},
         'crack': {'fault.gear_kind': 'crack', 'fault.gear_tooth': 3,
                   'fault.gear_severity': 0.3, 'fault.gear_onset': 1.2},
         'pit': {'fault.gear_kind': 'pit', 'fault.gear_tooth': 3,
@@ -134,17 +138,25 @@ SWEEP = {
     'outputs': ['parquet']}
 
 
-def test_batch_runs_healthy_outer_spall_gear_crack_and_pit(tmp_path):
+def test_batch_runs_healthy_outer_spalls_gear_crack_and_pit(tmp_path):
     build(expand(SWEEP), str(tmp_path), workers=1, progress=False)
     result = monitor_dataset(str(tmp_path), MonitorParams())
     report = score(load_truth(str(tmp_path)), result['detections'])
     per = report['per_kind']
-    assert per['outer']['tp'] == 1 and per['crack']['tp'] == 1
+    assert per['outer']['tp'] == 2 and per['crack']['tp'] == 1
     # a pit is told from a crack by its sidebands at the upper mesh
     # harmonics (a crack named as a pit, or the reverse, is a false alarm)
     assert per['pit']['tp'] == 1
+    rb2 = {r['run_id'] for r in load_truth(str(tmp_path))
+           if any(lab.get('location') == 'rb2' for e in r['timeline']
+                  for lab in e['labels'])}
+    false = report['false_detections']
     # no false alarm: not on the healthy run, not a wrong kind or place
-    assert report['overall']['fp'] == 0
+    assert [d for d in false if d['run_id'] not in rb2] == []
+    # the RB2 spall is seen as itself, not as RB1's inner race (4 x BPFO of
+    # RB2 is within 1 % of BPFI + f1 of RB1): at most one window at the
+    # onset (1.75 s here, the window half before it) names RB1's inner race
+    assert len([d for d in false if d['run_id'] in rb2]) <= 1
     assert false_alarm_rate(str(tmp_path), MonitorParams(),
                             result)['windows_with_alarm'] == 0
     # found within the window plus two hops of confirmation after onset
