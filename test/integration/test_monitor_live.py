@@ -24,10 +24,11 @@ and scores all detections against the labels with
 
 The case set is the part of the monitor's scope it detects offline
 (config/sweeps/monitor_tuning.yaml): outer race spalls of RB1 (1 and
-2.5 um), inner race spalls of RB1 (5 um), pinion tooth cracks (0.3) and a
-pit (0.3), at 40 and 50 Hz supply, and healthy runs at four operating
-conditions; the wider case set (RB2, balls, the wheel, smaller faults) is
-scored offline by bench/bench_monitor.py, with what it misses.
+2.5 um) and of RB2 (2.5 um), inner race spalls of RB1 (5 um), pinion
+tooth cracks (0.3) and a pit (0.3), at 40 and 50 Hz supply, and healthy
+runs at four operating conditions; the wider case set (balls, inner races
+of RB2, the wheel, smaller faults) is scored offline by
+bench/bench_monitor.py, with what it misses.
 """
 
 import time
@@ -56,9 +57,9 @@ NOISE = ['-p', 'accel.rb1_noise_density:=1.0e-3',
          '-p', 'accel.rb2_noise_density:=1.0e-3']
 
 
-def _bearing(kind, depth):
+def _bearing(kind, depth, location='rb1'):
     return ['-p', f'fault.bearing_kind:={kind}',
-            '-p', 'fault.bearing_location:=rb1',
+            '-p', f'fault.bearing_location:={location}',
             '-p', f'fault.bearing_depth:={depth}',
             '-p', 'fault.bearing_onset:=1.2']
 
@@ -80,8 +81,8 @@ RUNS = {
     'healthy_cut': CUT,
     'healthy_cut_load_40': CUT + LOAD + AT_40,
     'outer_1um': _bearing('outer', 1.0e-6),
-    'outer_2_5um': _bearing('outer', 2.5e-6),
     'outer_2_5um_40': _bearing('outer', 2.5e-6) + AT_40,
+    'outer_rb2_2_5um': _bearing('outer', 2.5e-6, 'rb2'),
     'inner_5um': _bearing('inner', 5.0e-6),
     'inner_5um_40': _bearing('inner', 5.0e-6) + AT_40,
     'crack': CRACK,
