@@ -200,14 +200,12 @@ def bearing_scores(x: np.ndarray, fs: float, motor_hz: float, sensor: str,
         f = lines[key]
         heights = []
         for h in range(1, params.harmonics + 1):
+            centre, at = _harmonic(kind, lines, shaft_hz, h)
             # the median over +/- half a shaft order is the local floor
-            sel = (freqs > h * f - 0.5 * shaft_hz) & \
-                (freqs < h * f + 0.5 * shaft_hz)
+            sel = (freqs > centre - 0.5 * shaft_hz) & \
+                (freqs < centre + 0.5 * shaft_hz)
             floor = float(np.median(ses[sel])) if sel.sum() > 4 else 0.0
-            # an inner race spall passes through the load zone once per
-            # revolution: its lines are the shaft-rate sidebands of BPFI
-            for fa in _series(kind, f, shaft_hz, h)[-len(_series(
-                    kind, f, shaft_hz, 1)):]:
+            for fa in at:
                 tol = max(1.5 * df, 0.01 * fa)
                 k = round(fa / motor_hz)
                 if k >= 1 and abs(fa - k * motor_hz) <= tol + df:
@@ -227,20 +225,25 @@ def bearing_scores(x: np.ndarray, fs: float, motor_hz: float, sensor: str,
                      # the lines this fault can put anywhere: its series,
                      # and that series modulated at the pinion shaft rate
                      # (its impacts pass through the mesh)
-                     'series': [fb + m * motor_hz for fb in _series(
-                         kind, f, shaft_hz, EXPLAIN_HARMONICS)
-                         for m in (-1, 0, 1)]}
+                     'series': [fb + m * motor_hz
+                                for h in range(1, EXPLAIN_HARMONICS + 1)
+                                for fb in _harmonic(kind, lines, shaft_hz,
+                                                    h)[1]
+                                for m in (-1, 0, 1)]}
     return out
 
 
-def _series(kind: str, f: float, shaft_hz: float, n: int) -> List[float]:
-    # the lines of a bearing fault up to harmonic n of its frequency f: an
-    # inner race spall passes through the load zone once per revolution,
-    # so its lines are the shaft-rate sidebands of BPFI
+def _harmonic(kind: str, lines: Dict[str, float], shaft_hz: float, h: int
+              ) -> (float, List[float]):
+    # harmonic h of a bearing fault: its centre and its lines. An inner
+    # race spall passes through the load zone once per revolution, so its
+    # lines are the shaft-rate sidebands of BPFI (the BPFI line itself was
+    # at the healthy level in the 40 Hz runs)
     if kind == 'inner':
-        return [h * f + s * shaft_hz for h in range(1, n + 1)
-                for s in (-1, 1)]
-    return [h * f for h in range(1, n + 1)]
+        c = h * lines['bpfi']
+        return c, [c - shaft_hz, c + shaft_hz]
+    c = h * lines[BEARING_LINES[kind]]
+    return c, [c]
 
 
 def _explained(lines: Sequence[float], series: Sequence[float]) -> bool:
