@@ -376,9 +376,9 @@ def analyse(readings: Dict[str, np.ndarray], fs: float, motor_hz: float,
         # & Antoni 2011, sec. 5) a bearing line under it is not claimed
         return found
     # one bearing fault at a time: the lines of one spall reach both
-    # accelerometers, and with z2 = 2 z1 the wheel bearing's line families
-    # hold the pinion bearing's (2 x BPFI of RB2 is BPFI of RB1), so of
-    # the candidates of both sensors the strongest line wins
+    # accelerometers and the two bearings' line families come close, so
+    # of the candidates of both sensors that no other explains (below) the
+    # strongest wins
     candidates = []
     for sensor in SENSORS:
         scores = bearing_scores(readings[sensor], fs, motor_hz, sensor,
