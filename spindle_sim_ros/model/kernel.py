@@ -927,24 +927,41 @@ housing_consistent = housing_consistent_py
 FASTMATH = frozenset({'nsz', 'arcp', 'contract', 'afn', 'reassoc'})
 
 
+def jit_clone(fn, namespace, suffix='', inline='never', fastmath=FASTMATH,
+              error_model='python'):
+    """
+    Return ``fn`` compiled by numba with ``namespace`` as its globals.
+
+    The plain function is cloned, so it stays untouched as the reference
+    twin, and the helpers it calls resolve to whatever ``namespace`` maps
+    their names to (their compiled versions). ``suffix`` tells variants of
+    one function apart in numba's cache, which is keyed by the qualified
+    name. Every compiled kernel of the package goes through here (also
+    :mod:`.fleet_kernel`): cache, nogil and the fast-math flags.
+    ``error_model='numpy'`` drops the zero-division checks (a division
+    gives inf or NaN instead of raising), which a vectorised loop needs.
+    """
+    clone = types.FunctionType(fn.__code__, namespace, fn.__name__,
+                               fn.__defaults__, fn.__closure__)
+    clone.__qualname__ = fn.__qualname__ + suffix
+    clone.__module__ = fn.__module__
+    return numba.njit(cache=True, nogil=True, fastmath=set(fastmath),
+                      inline=inline, error_model=error_model)(clone)
+
+
 def _compile():
     """
-    Return numba-compiled copies of the kernels.
+    Return numba-compiled copies of the kernels and their namespace.
 
     Each plain function is cloned with a namespace in which the helpers it
     calls are their compiled versions, then compiled; the plain functions
-    stay untouched as the reference twins.
+    stay untouched as the reference twins. The namespace (name -> compiled
+    helper) is returned too, for kernels in other modules that call them.
     """
     namespace = dict(globals())
 
     def jit(fn, space=namespace, suffix='', inline='never'):
-        clone = types.FunctionType(fn.__code__, space, fn.__name__,
-                                   fn.__defaults__, fn.__closure__)
-        # the qualified name keys numba's cache: one per variant
-        clone.__qualname__ = fn.__qualname__ + suffix
-        clone.__module__ = fn.__module__
-        return numba.njit(cache=True, nogil=True, fastmath=set(FASTMATH),
-                          inline=inline)(clone)
+        return jit_clone(fn, space, suffix, inline)
 
     for name, fn in (('motor_torque', motor_torque),
                      ('load_torque', load_torque),
@@ -978,7 +995,7 @@ def _compile():
     # before any fault existed, whatever the faults add
     healthy = dict(namespace, WITH_FAULTS=False)
     return (jit(advance_py), jit(advance_py, healthy, '_healthy'),
-            jit(consistent_state_py))
+            jit(consistent_state_py), namespace)
 
 
 def advance_compiled(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w,
@@ -993,9 +1010,11 @@ def advance_compiled(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w,
 WITH_FAULTS = True
 
 if numba is not None:
-    _advance_faults, _advance_healthy, consistent_state = _compile()
+    _advance_faults, _advance_healthy, consistent_state, \
+        COMPILED_HELPERS = _compile()
     advance = advance_compiled
     COMPILED = True
 else:  # pragma: no cover - numba is a declared dependency
     advance, consistent_state = advance_py, consistent_state_py
+    COMPILED_HELPERS = dict(globals())
     COMPILED = False
