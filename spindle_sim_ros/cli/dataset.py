@@ -47,6 +47,10 @@ def main(argv=None):
                         help='run on a Dask distributed cluster, e.g. '
                         'tcp://scheduler-host:8786 (workers need this package '
                         'and DIR on a shared filesystem)')
+    parser.add_argument('--fleet-size', type=int, default=None, metavar='N',
+                        help='runs stepped together by the fleet kernel, at '
+                        'most (default 16; 0: each run alone on the '
+                        'single-spindle kernel; see doc/dataset.md)')
     parser.add_argument('--json', action='store_true',
                         help='print the summary as JSON on stdout')
     parser.add_argument('--progress', choices=('auto', 'on', 'off'),
@@ -55,6 +59,8 @@ def main(argv=None):
     args = parse(parser, argv)
     if args.workers < 0:
         fail(f'--workers={args.workers}: must be >= 0')
+    if args.fleet_size is not None and args.fleet_size < 0:
+        fail(f'--fleet-size={args.fleet_size}: must be >= 0')
     from ..dataset.build import build, DatasetError
     from ..dataset.sweep import load_sweep, SweepError
     try:
@@ -65,8 +71,10 @@ def main(argv=None):
     progress = sys.stderr.isatty() if args.progress == 'auto' \
         else args.progress == 'on'
     try:
+        extra = {} if args.fleet_size is None else \
+            {'fleet_size': args.fleet_size}
         summary = build(specs, args.out, workers=args.workers,
-                        scheduler=args.scheduler, progress=progress)
+                        scheduler=args.scheduler, progress=progress, **extra)
     except DatasetError as err:
         fail(str(err), code=1)
     except (OSError, TimeoutError) as err:

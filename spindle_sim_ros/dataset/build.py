@@ -46,7 +46,8 @@ import time
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
 from . import manifest
-from .runner import execute, FILES, RECORD
+from .fleet_runner import execute_fleet, FLEET_SIZE, group
+from .runner import FILES, RECORD
 from .sweep import RunSpec
 
 #: attempts per run on the local engine before it is recorded as failed
@@ -77,8 +78,8 @@ def finished(root: str, spec: RunSpec) -> Optional[Dict[str, Any]]:
 
 def build(specs: Sequence[RunSpec], root: str, workers: int = 0,
           scheduler: Optional[str] = None, progress: bool = True,
-          on_record: Optional[Callable[[Dict[str, Any]], None]] = None
-          ) -> Dict[str, Any]:
+          on_record: Optional[Callable[[Dict[str, Any]], None]] = None,
+          fleet_size: int = FLEET_SIZE) -> Dict[str, Any]:
     """
     Make every run of ``specs`` exist under ``root``; write the manifest.
 
@@ -97,6 +98,10 @@ def build(specs: Sequence[RunSpec], root: str, workers: int = 0,
         Progress bar on stderr.
     on_record : callable, optional
         Called with each new record (tests use it to act mid-build).
+    fleet_size : int
+        Runs stepped together by the fleet kernel, at most
+        (:mod:`.fleet_runner`); 0 runs each alone on the single-spindle
+        path.
 
     Returns
     -------
@@ -115,12 +120,14 @@ def build(specs: Sequence[RunSpec], root: str, workers: int = 0,
         raise DatasetError(f'{root}: another dataset build is running '
                            'there') from None
     try:
-        return _build(specs, root, workers, scheduler, progress, on_record)
+        return _build(specs, root, workers, scheduler, progress, on_record,
+                      fleet_size)
     finally:
         lock.close()
 
 
-def _build(specs, root, workers, scheduler, progress, on_record):
+def _build(specs, root, workers, scheduler, progress, on_record,
+           fleet_size):
     start = time.perf_counter()
     runs = os.path.join(root, 'runs')
     os.makedirs(runs, exist_ok=True)
@@ -150,16 +157,19 @@ def _build(specs, root, workers, scheduler, progress, on_record):
         if on_record is not None:
             on_record(rec)
 
+    n_workers = workers or os.cpu_count() or 1
     try:
         if not todo:
             pass
         elif scheduler is not None:
-            _run_dask(todo, root, scheduler, done)
-        elif (workers or os.cpu_count() or 1) == 1 or len(todo) == 1:
-            for spec in todo:
-                done(execute(spec, root))
+            _run_dask(group(todo, fleet_size, len(todo)), root, scheduler,
+                      done, fleet_size > 0)
+        elif n_workers == 1 or len(todo) == 1:
+            for fleet in group(todo, fleet_size):
+                for rec in execute_fleet(fleet, root, fleet_size > 0):
+                    done(rec)
         else:
-            _run_local(todo, root, workers or os.cpu_count() or 1, done)
+            _run_local(todo, root, n_workers, done, fleet_size)
     finally:
         bar.close()
         _remove_temporary(runs)
@@ -189,7 +199,8 @@ def _remove_temporary(runs):
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _run_local(todo: List[RunSpec], root: str, workers: int, done) -> None:
+def _run_local(todo: List[RunSpec], root: str, workers: int, done,
+               fleet_size: int) -> None:
     from concurrent.futures import as_completed, ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
     import multiprocessing
@@ -197,21 +208,27 @@ def _run_local(todo: List[RunSpec], root: str, workers: int, done) -> None:
     pending = list(todo)
     while pending:
         ctx = multiprocessing.get_context('spawn')
-        with ProcessPoolExecutor(max_workers=min(workers, len(pending)),
+        fleets = group(pending, fleet_size, workers)
+        with ProcessPoolExecutor(max_workers=min(workers, len(fleets)),
                                  mp_context=ctx) as pool:
-            futures = {pool.submit(execute, s, root): s for s in pending}
+            futures = {pool.submit(execute_fleet, f, root, fleet_size > 0): f
+                       for f in fleets}
             pending = []
             for fut in as_completed(futures):
-                spec = futures[fut]
                 try:
-                    done(fut.result())
+                    records = fut.result()
                 except BrokenProcessPool:
-                    attempts[spec.run_id] += 1
-                    if attempts[spec.run_id] < ATTEMPTS:
-                        pending.append(spec)
-                    else:
-                        done(_lost(spec, 'worker process died '
-                                   f'{ATTEMPTS} times'))
+                    # every run of the lost fleet is tried again
+                    for spec in futures[fut]:
+                        attempts[spec.run_id] += 1
+                        if attempts[spec.run_id] < ATTEMPTS:
+                            pending.append(spec)
+                        else:
+                            done(_lost(spec, 'worker process died '
+                                       f'{ATTEMPTS} times'))
+                    continue
+                for rec in records:
+                    done(rec)
 
 
 def _lost(spec, why):
@@ -221,22 +238,28 @@ def _lost(spec, why):
     return rec
 
 
-def _run_dask(todo: List[RunSpec], root: str, scheduler, done) -> None:
+def _run_dask(fleets: List[List[RunSpec]], root: str, scheduler, done,
+              fleet: bool) -> None:
     from distributed import as_completed, Client
     own = not isinstance(scheduler, Client)
     client = Client(scheduler) if own else scheduler
     try:
-        futures = [client.submit(execute, spec, root, pure=False,
-                                 key=f'run-{spec.run_id}-'
-                                 f'{spec.config_hash[:12]}', retries=2)
-                   for spec in todo]
-        by_key = {f.key: s for f, s in zip(futures, todo)}
+        # one task per run (group() gets as many workers as runs): the
+        # scheduler balances them, and a lost worker loses one run
+        futures = [client.submit(execute_fleet, f, root, fleet, pure=False,
+                                 key=f'run-{f[0].run_id}-'
+                                 f'{f[0].config_hash[:12]}', retries=2)
+                   for f in fleets]
+        by_key = {f.key: s for f, s in zip(futures, fleets)}
         for fut in as_completed(futures):
             try:
-                done(fut.result())
+                records = fut.result()
             except Exception as err:  # noqa: B902 - KilledWorker, lost
-                done(_lost(by_key[fut.key],
-                           f'{type(err).__name__}: {err}'.splitlines()[0]))
+                records = [_lost(spec, f'{type(err).__name__}: '
+                                 f'{err}'.splitlines()[0])
+                           for spec in by_key[fut.key]]
+            for rec in records:
+                done(rec)
     finally:
         if own:
             client.close()

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Dataset output formats besides the rosbag2: Parquet and CWRU-style .mat.
+Dataset output formats besides the rosbag2: Parquet, npz, CWRU-style .mat.
 
 Each writer is a ``run_batch`` sink, ``sink(block, commands, model, rtf)``,
 fed the model's blocks in order, with a :meth:`close` that finishes the
@@ -30,6 +30,10 @@ file's key-value metadata holds ``spindle_sim_ros.config`` (the flat
 configuration, JSON), ``spindle_sim_ros.run`` (the run's swept values and
 seed) and ``spindle_sim_ros.labels`` (the fault-label timeline, JSON).
 
+npz (:class:`NpzSink`): the Parquet columns as arrays of the same names
+and dtypes, uncompressed, with ``units``, ``config``, ``run`` and
+``labels`` as JSON strings.
+
 CWRU-style .mat (:class:`MatSink`), as the Case Western Reserve University
 bearing data files: ``X<nnn>_DE_time`` (drive end: the ``rb1`` sensor's x
 reading) and ``X<nnn>_FE_time`` (fan end: ``rb2``), column vectors of
@@ -42,6 +46,7 @@ date there), so the same run gives the same bytes.
 
 import io
 import json
+import os
 from typing import Any, Dict, List, Optional
 
 import numpy as np
@@ -92,7 +97,61 @@ class _Readings:
         return np.column_stack([readings, pulse])
 
 
-class ParquetSink:
+class _Columns:
+    """
+    Per-run column buffers of the Parquet/npz layout, a row group at a time.
+
+    Each block's signals go straight into preallocated per-column arrays
+    of the stored dtype (float64 for :data:`FLOAT64`, float32 else), so a
+    column is cast once and never stacked or copied again; every
+    :data:`ROW_GROUP` rows (and at the end) :meth:`_emit` gets the
+    contiguous columns, in :attr:`names` order.
+    """
+
+    def __init__(self, config: SpindleConfig):
+        self.readings = _Readings(config)
+        self.names = ['t'] + list(CHANNELS) + reading_columns()
+        self._wide = [n in FLOAT64 for n in self.names]
+        self._cols: List[np.ndarray] = []
+        self._rows = 0
+
+    def __call__(self, block: Block, commands, model, rtf=0.0) -> None:
+        """Buffer one block; emit a row group every :data:`ROW_GROUP`."""
+        n = len(block)
+        if self._rows + n > (len(self._cols[0]) if self._cols else 0):
+            self._grow(self._rows + n)
+        lo, hi = self._rows, self._rows + n
+        self._cols[0][lo:hi] = (block.start_index + np.arange(n)) / \
+            block.rate
+        data = block.data
+        for k in range(data.shape[1]):
+            self._cols[1 + k][lo:hi] = data[:, k]
+        readings = self.readings(block, model.config)
+        first = 1 + data.shape[1]
+        for k in range(readings.shape[1]):
+            self._cols[first + k][lo:hi] = readings[:, k]
+        self._rows = hi
+        if self._rows >= ROW_GROUP:
+            self._flush()
+
+    def _grow(self, rows: int) -> None:
+        size = max(rows, ROW_GROUP + 1024)
+        old = self._cols
+        self._cols = [np.empty(size, np.float64 if wide else np.float32)
+                      for wide in self._wide]
+        for new, col in zip(self._cols, old):
+            new[:self._rows] = col[:self._rows]
+
+    def _flush(self) -> None:
+        if self._rows:
+            self._emit([c[:self._rows] for c in self._cols])
+        self._rows = 0
+
+    def _emit(self, columns: List[np.ndarray]) -> None:
+        raise NotImplementedError
+
+
+class ParquetSink(_Columns):
     """
     Write one run to a Parquet file (module docstring for the layout).
 
@@ -104,54 +163,40 @@ class ParquetSink:
         Configuration at t = 0.
     run : dict
         The run's description (stored as ``spindle_sim_ros.run``).
+    compression : str
+        Column compression: ``zstd`` (default), ``lz4``, ``snappy`` or
+        ``none`` (doc/dataset.md compares them).
 
     """
 
     def __init__(self, path: str, config: SpindleConfig,
-                 run: Optional[Dict[str, Any]] = None):
+                 run: Optional[Dict[str, Any]] = None,
+                 compression: str = 'zstd'):
         import pyarrow as pa
         import pyarrow.parquet as pq
+        super().__init__(config)
         self._pa = pa
         self.path = path
-        self.readings = _Readings(config)
         units = column_units()
-        names = ['t'] + list(CHANNELS) + reading_columns()
-        self.names = names
         self.schema = pa.schema(
             [pa.field(n, pa.float64() if n in FLOAT64 else pa.float32(),
-                      metadata={'units': units[n]}) for n in names],
+                      metadata={'units': units[n]}) for n in self.names],
             metadata={META_CONFIG: json.dumps(config.flat(), sort_keys=True),
                       META_RUN: json.dumps(run or {}, sort_keys=True,
                                            default=str)})
         # no dictionary encoding: float signals have few repeated values,
         # and trying it cost 8x the write time (0.59 s against 0.07 s for
         # 3 s of samples) for a larger file
-        self.writer = pq.ParquetWriter(path, self.schema, compression='zstd',
+        self.writer = pq.ParquetWriter(path, self.schema,
+                                       compression=compression,
                                        use_dictionary=False)
-        self._buf: List[np.ndarray] = []
-        self._rows = 0
         self.labels: List[Any] = []
 
-    def __call__(self, block: Block, commands, model, rtf=0.0) -> None:
-        """Buffer one block; write a row group every :data:`ROW_GROUP`."""
-        t = (block.start_index + np.arange(len(block))) / block.rate
-        self._buf.append(np.column_stack(
-            [t, block.data, self.readings(block, model.config)]))
-        self._rows += len(block)
-        if self._rows >= ROW_GROUP:
-            self._flush()
-
-    def _flush(self) -> None:
-        if not self._buf:
-            return
-        data = np.concatenate(self._buf)
-        pa = self._pa
-        arrays = [pa.array(data[:, k].astype(
-            np.float64 if n in FLOAT64 else np.float32))
-            for k, n in enumerate(self.names)]
-        self.writer.write_table(pa.Table.from_arrays(arrays,
-                                                     schema=self.schema))
-        self._buf, self._rows = [], 0
+    def _emit(self, columns: List[np.ndarray]) -> None:
+        # pa.array of a contiguous numpy column wraps it without a copy
+        arrays = [self._pa.array(c) for c in columns]
+        self.writer.write_table(self._pa.Table.from_arrays(
+            arrays, schema=self.schema))
 
     def close(self, labels: Any = None) -> None:
         """Write the rest and the footer (with the label timeline)."""
@@ -162,6 +207,75 @@ class ParquetSink:
             {META_LABELS: json.dumps(labels or [], sort_keys=True)})
         self.writer.close()
         self.writer = None
+
+
+class NpzSink(_Columns):
+    """
+    Write one run as a numpy ``.npz`` (the Parquet columns, uncompressed).
+
+    One array per Parquet column under the same name (``t``,
+    ``motor_speed``, ..., ``vibration.rb1_x``, ...), float64 or float32 as
+    there, plus ``units``, ``config``, ``run`` and ``labels`` as JSON
+    strings (0-d unicode arrays). Columns are spooled to one temporary
+    file each (an hour-long run does not fit in memory) and joined into
+    the archive at :meth:`close`; the archive's timestamps are fixed, so
+    the same run gives the same bytes. ``numpy.load`` reads it.
+    """
+
+    def __init__(self, path: str, config: SpindleConfig,
+                 run: Optional[Dict[str, Any]] = None):
+        super().__init__(config)
+        self.path = path
+        self._meta = {'units': json.dumps(column_units(), sort_keys=True),
+                      'config': json.dumps(config.flat(), sort_keys=True),
+                      'run': json.dumps(run or {}, sort_keys=True,
+                                        default=str)}
+        self._parts = [f'{path}.{k}.part' for k in range(len(self.names))]
+        self._files = [open(p, 'wb') for p in self._parts]
+        self._lengths = [0] * len(self.names)
+
+    def _emit(self, columns: List[np.ndarray]) -> None:
+        for k, col in enumerate(columns):
+            col.tofile(self._files[k])
+            self._lengths[k] += len(col)
+
+    def close(self, labels: Any = None) -> None:
+        """Join the columns and the metadata into the archive."""
+        import shutil
+        import zipfile
+        if self._files is None:
+            return
+        self._flush()
+        for f in self._files:
+            f.close()
+        self._files = None
+        meta = dict(self._meta, labels=json.dumps(labels or [],
+                                                  sort_keys=True))
+
+        def member(zf, name):
+            info = zipfile.ZipInfo(name + '.npy', date_time=(1980, 1, 1,
+                                                             0, 0, 0))
+            info.compress_type = zipfile.ZIP_STORED
+            info.external_attr = 0o644 << 16
+            return zf.open(info, 'w', force_zip64=True)
+
+        with zipfile.ZipFile(self.path, 'w') as zf:
+            for k, name in enumerate(self.names):
+                dtype = np.float64 if self._wide[k] else np.float32
+                with member(zf, name) as out:
+                    np.lib.format.write_array_header_1_0(out, {
+                        'descr': np.lib.format.dtype_to_descr(
+                            np.dtype(dtype)),
+                        'fortran_order': False,
+                        'shape': (self._lengths[k],)})
+                    with open(self._parts[k], 'rb') as src:
+                        shutil.copyfileobj(src, out, 1 << 22)
+            for key in sorted(meta):
+                with member(zf, key) as out:
+                    np.lib.format.write_array(out, np.array(meta[key]),
+                                              allow_pickle=False)
+        for p in self._parts:
+            os.remove(p)
 
 
 def read_parquet(path: str):

@@ -48,7 +48,8 @@ from .sweep import RunSpec
 #: the record file of a finished run, in its directory
 RECORD = 'run.json'
 #: file name of each format in a run directory
-FILES = {'mcap': 'bag', 'parquet': 'data.parquet', 'mat': 'data.mat'}
+FILES = {'mcap': 'bag', 'parquet': 'data.parquet', 'npz': 'data.npz',
+         'mat': 'data.mat'}
 #: the part of a run (from its end) over which the operating condition is
 #: averaged: the last quarter, past a run-up
 STEADY_FRACTION = 0.25
@@ -156,22 +157,39 @@ def execute(spec: RunSpec, root: str) -> Dict[str, Any]:
     wall time. A failure is returned, not raised: one bad point does not
     stop a dataset.
     """
-    runs = os.path.join(root, 'runs')
-    os.makedirs(runs, exist_ok=True)
-    final = os.path.join(runs, spec.run_id)
-    tmp = os.path.join(runs, f'.{spec.run_id}.{uuid.uuid4().hex[:8]}.tmp')
-    os.makedirs(tmp)
+    tmp, final = temporary_dir(spec, root)
     start, cpu = time.perf_counter(), time.process_time()
     record = base_record(spec)
     try:
         record.update(_simulate(spec, tmp))
         record['status'] = 'ok'
     except Exception as err:  # noqa: B902 - reported in the manifest
-        record['status'] = 'failed'
-        record['error'] = f'{type(err).__name__}: {err}'.splitlines()[0]
-        record['traceback'] = traceback.format_exc(limit=5)
+        fail(record, err)
     record['wall_seconds'] = time.perf_counter() - start
     record['cpu_seconds'] = time.process_time() - cpu
+    return publish(record, tmp, final)
+
+
+def temporary_dir(spec: RunSpec, root: str):
+    """Create the run's temporary directory; return it and the final path."""
+    runs = os.path.join(root, 'runs')
+    os.makedirs(runs, exist_ok=True)
+    final = os.path.join(runs, spec.run_id)
+    tmp = os.path.join(runs, f'.{spec.run_id}.{uuid.uuid4().hex[:8]}.tmp')
+    os.makedirs(tmp)
+    return tmp, final
+
+
+def fail(record: Dict[str, Any], err: BaseException) -> None:
+    """Mark ``record`` failed with the one-line error and a traceback."""
+    record['status'] = 'failed'
+    record['error'] = f'{type(err).__name__}: {err}'.splitlines()[0]
+    record['traceback'] = ''.join(traceback.format_exception(
+        type(err), err, err.__traceback__, limit=5))
+
+
+def publish(record: Dict[str, Any], tmp: str, final: str) -> Dict[str, Any]:
+    """Write ``run.json`` into ``tmp``, rename it to ``final``; return it."""
     with open(os.path.join(tmp, RECORD), 'w', encoding='utf-8') as f:
         json.dump(record, f, sort_keys=True, indent=1, default=str)
     # the driver removed any stale runs/<run_id> before submitting this
@@ -199,14 +217,40 @@ def base_record(spec: RunSpec) -> Dict[str, Any]:
 
 def _simulate(spec: RunSpec, tmp: str) -> Dict[str, Any]:
     from ..cli.batch import run_batch
-    from ..model import SpindleModel
     from ..model.scenario import parse_scenario, ScenarioRunner
-    config = spec.model_config()
-    model = SpindleModel(config)
+    model, labels, sinks, closers = open_outputs(spec, tmp)
     runner = None
     if spec.scenario is not None:
-        scenario = parse_scenario(spec.scenario, spec.scenario_source, config)
-        runner = ScenarioRunner(scenario, config.sensor.daq_rate_hz)
+        scenario = parse_scenario(spec.scenario, spec.scenario_source,
+                                  model.config)
+        runner = ScenarioRunner(scenario, model.config.sensor.daq_rate_hz)
+
+    def fan_out(block, commands, model, rtf):
+        for sink in sinks:
+            sink(block, commands, model, rtf)
+
+    try:
+        _, _, samples = run_batch(model, spec.duration,
+                                  block_size=spec.options['block_size'],
+                                  progress=False, runner=runner,
+                                  sink=fan_out, keep=False)
+    finally:
+        for close in closers:
+            close()
+    return run_summary(model.config, labels, samples)
+
+
+def open_outputs(spec: RunSpec, tmp: str):
+    """
+    Return the run's model at t = 0, its label log, sinks and closers.
+
+    Every block of the run goes to each sink, ``sink(block, commands,
+    model, rtf)``, in order; the closers finish the files (call them also
+    when the run fails).
+    """
+    from ..model import SpindleModel
+    config = spec.model_config()
+    model = SpindleModel(config)
     labels = LabelLog(config)
     sinks = [labels]
     closers = []
@@ -227,28 +271,26 @@ def _simulate(spec: RunSpec, tmp: str) -> Dict[str, Any]:
     if 'parquet' in spec.outputs:
         from .formats import ParquetSink
         pq = ParquetSink(os.path.join(tmp, FILES['parquet']), config,
-                         run_info)
+                         run_info, spec.options.get('parquet_compression',
+                                                    'zstd'))
         sinks.append(pq)
         closers.append(lambda: pq.close(labels.timeline))
+    if 'npz' in spec.outputs:
+        from .formats import NpzSink
+        npz = NpzSink(os.path.join(tmp, FILES['npz']), config, run_info)
+        sinks.append(npz)
+        closers.append(lambda: npz.close(labels.timeline))
     if 'mat' in spec.outputs:
         from .formats import MatSink
         mat = MatSink(os.path.join(tmp, FILES['mat']), config, spec.index)
         sinks.append(mat)
         closers.append(lambda: mat.close(labels.steady_speed()
                                          * 60.0 / (2.0 * math.pi)))
+    return model, labels, sinks, closers
 
-    def fan_out(block, commands, model, rtf):
-        for sink in sinks:
-            sink(block, commands, model, rtf)
 
-    try:
-        _, _, samples = run_batch(model, spec.duration,
-                                  block_size=spec.options['block_size'],
-                                  progress=False, runner=runner,
-                                  sink=fan_out, keep=False)
-    finally:
-        for close in closers:
-            close()
+def run_summary(config, labels: LabelLog, samples: int) -> Dict[str, Any]:
+    """Return a finished run's record fields: size, condition, faults."""
     rpm = 60.0 / (2.0 * math.pi)
     speed = labels.steady_speed()
     out = {'samples': int(samples),

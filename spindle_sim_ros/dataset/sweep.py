@@ -72,11 +72,14 @@ from ..model.params import all_fields, ParameterError, SpindleConfig
 from ..model.scenario import parse_scenario, ScenarioError
 
 #: output formats a sweep may ask for
-FORMATS = ('mcap', 'parquet', 'mat')
+FORMATS = ('mcap', 'parquet', 'npz', 'mat')
 #: keys of a sweep file
 KEYS = ('name', 'description', 'duration', 'seeds', 'seed', 'params',
         'fixed', 'grid', 'random', 'scenario', 'outputs', 'mcap',
-        'block_size')
+        'parquet', 'block_size')
+#: Parquet column compressions a sweep may ask for (``parquet:
+#: {compression: ...}``); doc/dataset.md has their size and speed
+PARQUET_COMPRESSIONS = ('zstd', 'lz4', 'snappy', 'none')
 #: assignment names that are not model parameters
 SPECIAL = ('scenario', 'duration')
 DISTRIBUTIONS = ('uniform', 'loguniform', 'integers', 'choice')
@@ -267,7 +270,16 @@ def _options(doc, outputs, bad):
     # 0.24 CPU s for a 5 s Parquet run)
     block = doc.get('block_size', 1024)
     _int(block, 'block_size', bad, lo=1)
-    return {'mcap_compression': compression, 'block_size': block}
+    parquet = doc.get('parquet') or {}
+    if not isinstance(parquet, dict) or set(parquet) - {'compression'}:
+        raise bad(f'parquet={parquet!r}: expected {{compression: '
+                  f"{'|'.join(PARQUET_COMPRESSIONS)}}}")
+    pq = parquet.get('compression', 'zstd') or 'none'
+    if pq not in PARQUET_COMPRESSIONS:
+        raise bad(f'parquet.compression={pq!r}: expected one of '
+                  f"{', '.join(PARQUET_COMPRESSIONS)}")
+    return {'mcap_compression': compression, 'block_size': block,
+            'parquet_compression': pq}
 
 
 def _assignments(values, where, bad):
