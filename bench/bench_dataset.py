@@ -16,12 +16,16 @@
 Dataset throughput: simulated seconds per wall second of ``dataset``.
 
 Usage: ``python bench/bench_dataset.py [--runs N] [--duration S]
-[--formats parquet,mcap,mat] [--workers N] [--zstd] [--json]``.
+[--formats parquet,npz,mcap,mat] [--workers N] [--zstd]
+[--parquet-compression zstd|lz4|snappy|none] [--fleet-sizes 0,1,8,16,32]
+[--json]``.
 
 Builds a sweep of N healthy runs (N seeds, sensor noise on) into a
-temporary directory with the local engine and prints the wall time, the
-simulated seconds per wall second (start-up of the worker processes
-included) and the bytes per simulated second, per format set.
+temporary directory with the local engine, once per fleet size (0: the
+single-spindle path), and prints the wall time, the spindle-seconds
+(simulated seconds) per wall second (start-up of the worker processes
+included) and per CPU second inside the runs, and the bytes per simulated
+second. ``--runs 60 --duration 60`` is the issue's one-hour dataset.
 """
 
 import argparse
@@ -47,22 +51,36 @@ def main(argv=None):
     parser.add_argument('--workers', type=int, default=0)
     parser.add_argument('--zstd', action='store_true',
                         help='zstd-compressed MCAP chunks')
+    parser.add_argument('--parquet-compression', default='zstd')
+    parser.add_argument('--fleet-sizes', default='16',
+                        help='comma-separated fleet sizes (0: single path)')
     parser.add_argument('--json', action='store_true')
     args = parser.parse_args(argv)
+    results = [_one(args, int(fs)) for fs in args.fleet_sizes.split(',')]
+    if args.json:
+        print(json.dumps(results if len(results) > 1 else results[0]))
+    return 0
+
+
+def _one(args, fleet_size):
+    """Build the sweep once with ``fleet_size``; print and return figures."""
     doc = {'duration': args.duration, 'seeds': args.runs,
            'fixed': {'accel.rb1_noise_density': 1e-3,
                      'accel.rb2_noise_density': 1e-3},
            'outputs': args.formats.split(','),
-           'mcap': {'compression': 'zstd' if args.zstd else 'none'}}
+           'mcap': {'compression': 'zstd' if args.zstd else 'none'},
+           'parquet': {'compression': args.parquet_compression}}
     root = tempfile.mkdtemp(prefix='bench_dataset_')
     try:
         summary = build(expand(doc), root, workers=args.workers,
-                        progress=False)
+                        progress=False, fleet_size=fleet_size)
     finally:
         shutil.rmtree(root, ignore_errors=True)
     sim = summary['sim_seconds']
     out = {'runs': args.runs, 'duration_s': args.duration,
            'formats': args.formats, 'zstd': args.zstd,
+           'parquet_compression': args.parquet_compression,
+           'fleet_size': fleet_size,
            'workers': args.workers or os.cpu_count(),
            'wall_seconds': summary['wall_seconds'],
            'sim_seconds_per_wall_second': sim / summary['wall_seconds'],
@@ -72,18 +90,18 @@ def main(argv=None):
            'sim_seconds_per_cpu_second': sim / summary['run_cpu_seconds'],
            'bytes_per_sim_second': summary['bytes'] / sim,
            'load_average': os.getloadavg()[0]}
-    if args.json:
-        print(json.dumps(out))
-    else:
+    if not args.json:
         print(f'{args.runs} runs x {args.duration:g} s to {args.formats}'
-              f"{' (zstd)' if args.zstd else ''}, {out['workers']} workers: "
+              f"{' (zstd)' if args.zstd else ''} "
+              f'(parquet {args.parquet_compression}), fleet size '
+              f"{fleet_size}, {out['workers']} workers: "
               f"{out['wall_seconds']:.1f} s wall, "
               f"{out['sim_seconds_per_wall_second']:.1f} sim s per wall s, "
               f"{out['sim_seconds_per_cpu_second']:.1f} per CPU s in the "
               'runs, '
               f"{out['bytes_per_sim_second'] / 1e6:.2f} MB per sim s "
-              f"(load average {out['load_average']:.1f})")
-    return 0
+              f"(load average {out['load_average']:.1f})", flush=True)
+    return out
 
 
 if __name__ == '__main__':

@@ -37,6 +37,10 @@ from .sweep import RunSpec
 
 #: spindles per fleet by default: two 8-lane chunks of the kernel
 FLEET_SIZE = 16
+#: samples per fleet step without a bag (a whole number of the sweep's
+#: blocks): fewer, larger numpy calls in the sensor stage and the sinks;
+#: the labels still see the sweep's blocks, and the files are the same
+INTERNAL_BLOCK = 8192
 
 
 def fleet_key(spec: RunSpec):
@@ -101,7 +105,7 @@ def execute_fleet(specs: Sequence[RunSpec], root: str,
     specs = list(specs)
     if not fleet or any(fleet_key(s) is None for s in specs):
         return [runner.execute(s, root) for s in specs]
-    from ..model import Commands
+    from ..model import Block, Commands
     from ..model.fleet import Fleet
     start, cpu = time.perf_counter(), time.process_time()
     lanes = []
@@ -128,18 +132,26 @@ def execute_fleet(specs: Sequence[RunSpec], root: str,
     total = int(round(specs[0].duration * live[0]['model'].rate)) \
         if live else 0
     block = specs[0].options['block_size']
+    # the bag's messages are the sweep's blocks; other outputs take any
+    step = block if 'mcap' in specs[0].outputs else \
+        block * max(1, INTERNAL_BLOCK // block)
     done = 0
     engine = Fleet([ln['model'] for ln in live]) if live else None
     while live and done < total:
-        n = min(block, total - done)
+        n = min(step, total - done)
         blocks = engine.advance([ln['state'] for ln in live], n)
         dropped = False
         for ln, blk in zip(live, blocks):
             try:
                 if isinstance(blk, Exception):
                     raise blk
+                for lo in range(0, n, block):
+                    ln['labels'](Block(blk.start_index + lo, blk.rate,
+                                       blk.data[lo:lo + block]), commands,
+                                 ln['model'], 0.0)
                 for sink in ln['sinks']:
-                    sink(blk, commands, ln['model'], 0.0)
+                    if sink is not ln['labels']:
+                        sink(blk, commands, ln['model'], 0.0)
             except Exception as err:  # noqa: B902 - reported in the manifest
                 runner.fail(ln['record'], err)
                 ln['failed'] = True

@@ -105,7 +105,8 @@ class _Columns:
     of the stored dtype (float64 for :data:`FLOAT64`, float32 else), so a
     column is cast once and never stacked or copied again; every
     :data:`ROW_GROUP` rows (and at the end) :meth:`_emit` gets the
-    contiguous columns, in :attr:`names` order.
+    contiguous columns, in :attr:`names` order. (A fleet's blocks hold
+    each signal contiguously, so the cast reads it in order.)
     """
 
     def __init__(self, config: SpindleConfig):
@@ -116,31 +117,26 @@ class _Columns:
         self._rows = 0
 
     def __call__(self, block: Block, commands, model, rtf=0.0) -> None:
-        """Buffer one block; emit a row group every :data:`ROW_GROUP`."""
+        """Buffer one block; emit a row group every :data:`ROW_GROUP` rows."""
         n = len(block)
-        if self._rows + n > (len(self._cols[0]) if self._cols else 0):
-            self._grow(self._rows + n)
-        lo, hi = self._rows, self._rows + n
-        self._cols[0][lo:hi] = (block.start_index + np.arange(n)) / \
-            block.rate
-        data = block.data
-        for k in range(data.shape[1]):
-            self._cols[1 + k][lo:hi] = data[:, k]
+        t = (block.start_index + np.arange(n)) / block.rate
         readings = self.readings(block, model.config)
-        first = 1 + data.shape[1]
-        for k in range(readings.shape[1]):
-            self._cols[first + k][lo:hi] = readings[:, k]
-        self._rows = hi
-        if self._rows >= ROW_GROUP:
-            self._flush()
-
-    def _grow(self, rows: int) -> None:
-        size = max(rows, ROW_GROUP + 1024)
-        old = self._cols
-        self._cols = [np.empty(size, np.float64 if wide else np.float32)
-                      for wide in self._wide]
-        for new, col in zip(self._cols, old):
-            new[:self._rows] = col[:self._rows]
+        sources = [t] + [block.data[:, k] for k in range(block.data.shape[1])] \
+            + [readings[:, k] for k in range(readings.shape[1])]
+        if not self._cols:
+            self._cols = [np.empty(ROW_GROUP, np.float64 if wide
+                                   else np.float32) for wide in self._wide]
+        # row groups of exactly ROW_GROUP rows, whatever the block size:
+        # the file does not depend on how the run was cut into blocks
+        done = 0
+        while done < n:
+            m = min(n - done, ROW_GROUP - self._rows)
+            for col, src in zip(self._cols, sources):
+                col[self._rows:self._rows + m] = src[done:done + m]
+            self._rows += m
+            done += m
+            if self._rows == ROW_GROUP:
+                self._flush()
 
     def _flush(self) -> None:
         if self._rows:

@@ -90,7 +90,7 @@ class Fleet:
         Advance every lane's state by ``n_samples`` samples.
 
         Returns, per lane, its :class:`Block` (as ``SpindleModel.advance``
-        gives it) or the :class:`NumericalError` of a lane whose state
+        gives it, the data a Fortran-ordered view: columns contiguous) or the :class:`NumericalError` of a lane whose state
         became non-finite (that state is left as before the call; the
         other lanes are unaffected).
         """
@@ -112,7 +112,8 @@ class Fleet:
             if m.plant.enabled:
                 edges.update(m.plant.breakpoints(start, stop))
         edges = sorted(edges)
-        out = np.empty((len(self.models), n, kernel.N_CHANNELS))
+        # channel-major: a block's signals are contiguous columns
+        out = np.empty((len(self.models), kernel.N_CHANNELS, n))
         with np.errstate(all='ignore'):
             for lo, hi in zip(edges[:-1], edges[1:]):
                 for j, (m, s) in enumerate(zip(self.models, states)):
@@ -124,12 +125,12 @@ class Fleet:
                 fleet_kernel.advance_fleet(
                     hi - lo, self.p, self.cmd, self.mass, self.k0, self.g,
                     self.r, self.mrj, self.ainv, self.w, self.gw, self.x,
-                    out[:, lo - start:hi - start], self.fp)
+                    out, lo - start, self.fp)
                 for j, s in enumerate(states):
                     s.x[:] = self.x[j]
         result: List[Union[Block, NumericalError]] = []
         for j, (m, s) in enumerate(zip(self.models, states)):
-            o = out[j]
+            o = out[j].T
             if m.plant.enabled:
                 floor = m.plant.floor(s.plant, len(o))
                 if floor is not None:

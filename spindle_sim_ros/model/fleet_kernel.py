@@ -19,8 +19,8 @@ The fleet kernel: many spindles stepped in one compiled call.
 ("lanes") at once, each with its own model constants, structure, commands,
 fault vector and state, all sharing the DAQ rate, the oversampling and the
 number of fixed-point iterations. Its arguments are the single kernel's,
-stacked lane-major (``x`` of shape ``(L, N_STATE)``, ``out`` of shape
-``(L, n_samples, N_CHANNELS)``, ...); inside, the elastic state is held
+stacked lane-major (``x`` of shape ``(L, N_STATE)``, ...; ``out`` is
+channel-major, ``(L, N_CHANNELS, n)``); inside, the elastic state is held
 structure-of-arrays, ``(DOF, lane)``, and every stage of an internal step
 is a loop over the lanes, innermost, so LLVM can vectorise it (AVX2 /
 AVX-512: 4 / 8 lanes per instruction). The only transcendental of the
@@ -145,7 +145,7 @@ N_ROWS = 154
 
 
 def advance_fleet_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w,
-                     gw, x, out, fp):
+                     gw, x, out, offset, fp):
     """
     Advance ``L`` states by ``n_samples`` DAQ samples (module docstring).
 
@@ -165,8 +165,12 @@ def advance_fleet_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w,
         g . w.
     x : ndarray, shape (L, N_STATE)
         States; updated in place (eq. 11 and 22 as ``kernel.advance_py``).
-    out : ndarray, shape (L, n_samples, N_CHANNELS)
-        Signals of each lane, SI units (``kernel.CHANNELS``).
+    out : ndarray, shape (L, N_CHANNELS, n)
+        Signals of each lane, SI units (``kernel.CHANNELS``), channel-major
+        (each signal contiguous, as the dataset's columns), written from
+        sample ``offset`` on (``n >= offset + n_samples``).
+    offset : int
+        First sample of ``out`` to write.
     fp : ndarray, shape (L, N_FAULT)
         Fault vectors; :func:`supported` must hold for every lane.
 
@@ -193,7 +197,7 @@ def advance_fleet_py(n_samples, p, cmd, mass, k0, g, r, mr_over_jr, ainv, w,
         n_over = int(p[c0, P_NOVER])
         n_iter = int(p[c0, P_ITER])
         for k in range(n_samples):
-            _sample(wk, lanes, k, out, p, cmd, n_over, n_iter)
+            _sample(wk, lanes, offset + k, out, p, cmd, n_over, n_iter)
             for step in range(1, n_over + 1):
                 _forces(wk, step, n_over)
                 if any_fault:
@@ -264,7 +268,7 @@ def sample_py(wk, lanes, k, out, p, cmd, n_over, n_iter):
     Write every lane's outputs at sample ``k``; solve its rigid rotation.
 
     As ``kernel.advance_py`` per sample: the signals of the state at the
-    sample's time into ``out[lane, k]``, then eq. 22 over the sample
+    sample's time into ``out[lane, :, k]``, then eq. 22 over the sample
     interval (the fixed-point iteration for the speed-dependent torques),
     which sets the sample-start values and sample-end targets the steps
     interpolate.
@@ -284,26 +288,26 @@ def sample_py(wk, lanes, k, out, p, cmd, n_over, n_iter):
         cm = wk[W_CM * LANES + jj]
         tl = wk[W_TL * LANES + jj]
         ke = wk[W_KE * LANES + jj]
-        out[j, k, 0] = om + wk[(W_V + 0) * LANES + jj]
-        out[j, k, 1] = rho * om - wk[(W_V + 7) * LANES + jj]
-        out[j, k, 2] = phi + wk[(W_U + 0) * LANES + jj]
-        out[j, k, 3] = rho * phi - wk[(W_U + 7) * LANES + jj]
-        out[j, k, 4] = cm
-        out[j, k, 5] = tl
-        out[j, k, 6] = ke
-        out[j, k, 7] = ke * (lam + wk[W_BETA * LANES + jj] * lam_dot)
-        out[j, k, 8] = p[j, P_RB1] * wk[(W_U + 3) * LANES + jj] + \
+        out[j, 0, k] = om + wk[(W_V + 0) * LANES + jj]
+        out[j, 1, k] = rho * om - wk[(W_V + 7) * LANES + jj]
+        out[j, 2, k] = phi + wk[(W_U + 0) * LANES + jj]
+        out[j, 3, k] = rho * phi - wk[(W_U + 7) * LANES + jj]
+        out[j, 4, k] = cm
+        out[j, 5, k] = tl
+        out[j, 6, k] = ke
+        out[j, 7, k] = ke * (lam + wk[W_BETA * LANES + jj] * lam_dot)
+        out[j, 8, k] = p[j, P_RB1] * wk[(W_U + 3) * LANES + jj] + \
             p[j, P_RB2] * wk[(W_U + 4) * LANES + jj]
-        out[j, k, 9] = wk[(W_U + 1) * LANES + jj]
-        out[j, k, 10] = wk[(W_U + 2) * LANES + jj]
-        out[j, k, 11] = wk[(W_U + 5) * LANES + jj]
-        out[j, k, 12] = wk[(W_U + 6) * LANES + jj]
-        out[j, k, 13] = wk[(W_A + 1) * LANES + jj]
-        out[j, k, 14] = wk[(W_A + 2) * LANES + jj]
-        out[j, k, 15] = wk[(W_A + 5) * LANES + jj]
-        out[j, k, 16] = wk[(W_A + 6) * LANES + jj]
-        out[j, k, 17] = wk[W_GL * LANES + jj]
-        out[j, k, 18] = wk[W_SP * LANES + jj]
+        out[j, 9, k] = wk[(W_U + 1) * LANES + jj]
+        out[j, 10, k] = wk[(W_U + 2) * LANES + jj]
+        out[j, 11, k] = wk[(W_U + 5) * LANES + jj]
+        out[j, 12, k] = wk[(W_U + 6) * LANES + jj]
+        out[j, 13, k] = wk[(W_A + 1) * LANES + jj]
+        out[j, 14, k] = wk[(W_A + 2) * LANES + jj]
+        out[j, 15, k] = wk[(W_A + 5) * LANES + jj]
+        out[j, 16, k] = wk[(W_A + 6) * LANES + jj]
+        out[j, 17, k] = wk[W_GL * LANES + jj]
+        out[j, 18, k] = wk[W_SP * LANES + jj]
         h = n_over * wk[W_DT * LANES + jj]
         a_n = al
         c_n = cm
