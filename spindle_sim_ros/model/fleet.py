@@ -112,8 +112,10 @@ class Fleet:
             if m.plant.enabled:
                 edges.update(m.plant.breakpoints(start, stop))
         edges = sorted(edges)
-        # channel-major: a block's signals are contiguous columns
-        out = np.empty((len(self.models), kernel.N_CHANNELS, n))
+        # channel-major: a block's signals are contiguous columns; the
+        # padding keeps the channels' stride off powers of two, whose
+        # cache-set aliasing made the kernel's stores 2x slower
+        out = np.empty((len(self.models), kernel.N_CHANNELS, n + 8))
         with np.errstate(all='ignore'):
             for lo, hi in zip(edges[:-1], edges[1:]):
                 for j, (m, s) in enumerate(zip(self.models, states)):
@@ -130,7 +132,7 @@ class Fleet:
                     s.x[:] = self.x[j]
         result: List[Union[Block, NumericalError]] = []
         for j, (m, s) in enumerate(zip(self.models, states)):
-            o = out[j].T
+            o = out[j, :, :n].T
             if m.plant.enabled:
                 floor = m.plant.floor(s.plant, len(o))
                 if floor is not None:
