@@ -17,7 +17,7 @@ Dataset throughput: simulated seconds per wall second of ``dataset``.
 
 Usage: ``python bench/bench_dataset.py [--runs N] [--duration S]
 [--formats parquet,npz,mcap,mat] [--workers N] [--zstd]
-[--parquet-compression zstd|lz4|snappy|none] [--fleet-sizes 0,1,8,16,32]
+[--parquet-compression snappy|zstd|lz4|none] [--fleet-sizes 0,1,8,16,32]
 [--json]``.
 
 Builds a sweep of N healthy runs (N seeds, sensor noise on) into a
@@ -51,7 +51,7 @@ def main(argv=None):
     parser.add_argument('--workers', type=int, default=0)
     parser.add_argument('--zstd', action='store_true',
                         help='zstd-compressed MCAP chunks')
-    parser.add_argument('--parquet-compression', default='zstd')
+    parser.add_argument('--parquet-compression', default='snappy')
     parser.add_argument('--fleet-sizes', default='16',
                         help='comma-separated fleet sizes (0: single path)')
     parser.add_argument('--json', action='store_true')

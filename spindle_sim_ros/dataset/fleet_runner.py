@@ -61,7 +61,7 @@ def fleet_key(spec: RunSpec):
     return (flat.get('sensor.daq_rate_hz'),
             flat.get('integrator.oversampling'),
             flat.get('integrator.iterations'),
-            spec.options['block_size'], spec.duration)
+            spec.options['block_size'], spec.duration, spec.outputs)
 
 
 def group(specs: Sequence[RunSpec], fleet_size: int,

@@ -160,14 +160,14 @@ class ParquetSink(_Columns):
     run : dict
         The run's description (stored as ``spindle_sim_ros.run``).
     compression : str
-        Column compression: ``zstd`` (default), ``lz4``, ``snappy`` or
+        Column compression: ``snappy`` (default), ``zstd``, ``lz4`` or
         ``none`` (doc/dataset.md compares them).
 
     """
 
     def __init__(self, path: str, config: SpindleConfig,
                  run: Optional[Dict[str, Any]] = None,
-                 compression: str = 'zstd'):
+                 compression: str = 'snappy'):
         import pyarrow as pa
         import pyarrow.parquet as pq
         super().__init__(config)

@@ -271,8 +271,7 @@ def open_outputs(spec: RunSpec, tmp: str):
     if 'parquet' in spec.outputs:
         from .formats import ParquetSink
         pq = ParquetSink(os.path.join(tmp, FILES['parquet']), config,
-                         run_info, spec.options.get('parquet_compression',
-                                                    'zstd'))
+                         run_info, spec.options['parquet_compression'])
         sinks.append(pq)
         closers.append(lambda: pq.close(labels.timeline))
     if 'npz' in spec.outputs:

@@ -79,7 +79,9 @@ KEYS = ('name', 'description', 'duration', 'seeds', 'seed', 'params',
         'parquet', 'block_size')
 #: Parquet column compressions a sweep may ask for (``parquet:
 #: {compression: ...}``); doc/dataset.md has their size and speed
-PARQUET_COMPRESSIONS = ('zstd', 'lz4', 'snappy', 'none')
+PARQUET_COMPRESSIONS = ('snappy', 'zstd', 'lz4', 'none')
+#: the default: half zstd's CPU time for an 18 % larger file
+PARQUET_COMPRESSION = 'snappy'
 #: assignment names that are not model parameters
 SPECIAL = ('scenario', 'duration')
 DISTRIBUTIONS = ('uniform', 'loguniform', 'integers', 'choice')
@@ -274,7 +276,7 @@ def _options(doc, outputs, bad):
     if not isinstance(parquet, dict) or set(parquet) - {'compression'}:
         raise bad(f'parquet={parquet!r}: expected {{compression: '
                   f"{'|'.join(PARQUET_COMPRESSIONS)}}}")
-    pq = parquet.get('compression', 'zstd') or 'none'
+    pq = parquet.get('compression', PARQUET_COMPRESSION) or 'none'
     if pq not in PARQUET_COMPRESSIONS:
         raise bad(f'parquet.compression={pq!r}: expected one of '
                   f"{', '.join(PARQUET_COMPRESSIONS)}")

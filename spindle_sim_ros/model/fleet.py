@@ -90,8 +90,9 @@ class Fleet:
         Advance every lane's state by ``n_samples`` samples.
 
         Returns, per lane, its :class:`Block` (as ``SpindleModel.advance``
-        gives it, the data a Fortran-ordered view: columns contiguous) or the :class:`NumericalError` of a lane whose state
-        became non-finite (that state is left as before the call; the
+        gives it; the data a Fortran-ordered view, columns contiguous) or
+        the :class:`NumericalError` of a lane whose state became
+        non-finite (that state is left as before the call; the
         other lanes are unaffected).
         """
         n = int(n_samples)

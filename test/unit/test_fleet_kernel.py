@@ -26,8 +26,8 @@ import math
 
 import numpy as np
 import pytest
-from spindle_sim_ros.model import SpindleConfig, SpindleModel
 from spindle_sim_ros.model import fleet_kernel
+from spindle_sim_ros.model import SpindleConfig, SpindleModel
 from spindle_sim_ros.model.fleet import Fleet, fleet_key
 
 CASES = [
