@@ -17,7 +17,7 @@ The fleet kernel: its Python twin, the single kernel, lane independence.
 
 Lanes with different operating points, parameters and faults (a tooth
 crack, an outer race spall with an onset inside a block, unbalance, the
-transmission error) are stepped together and compared with the compiled
+transmission error, the random plant) are stepped together and compared with the compiled
 kernel's plain-Python twin, with ``SpindleModel.advance`` one spindle at a
 time, and bit for bit with themselves in other fleets.
 """
@@ -39,6 +39,8 @@ CASES = [
     {'mesh.stiffness_single': 8.0e6, 'damping.ratio': 0.05},
     {'fault.unbalance_motor': 2e-5},
     {'fault.eccentricity_pinion': 5e-6},
+    # the plant: random slip and load (its own breakpoints), floor noise
+    {'plant.enabled': True, 'plant.floor_force': 1.0},
 ]
 
 
