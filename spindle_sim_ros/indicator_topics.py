@@ -97,6 +97,11 @@ class _VectorCdr:
         return bytes(buf)
 
 
+def block_speed(block: Block) -> float:
+    """Return the block-mean motor speed, rad/s (0 for an empty block)."""
+    return float(np.mean(block['motor_speed'])) if len(block) else 0.0
+
+
 class IndicatorEncoder:
     """
     Condition indicators of consecutive ``vibration`` messages.
@@ -148,8 +153,20 @@ class IndicatorEncoder:
         # is ten times faster than column_stack, and the stream works
         # channels-first
         accel = np.stack([points[f] for f in self.fields]).T
-        values = self.stream.process(accel)
-        stamp = vibration.header.stamp
+        return self.messages(self.stream.process(accel),
+                             vibration.header.stamp, block_speed(block),
+                             config)
+
+    def messages(self, values: Dict[str, np.ndarray], stamp,
+                 motor_speed: float, config: SpindleConfig
+                 ) -> Dict[str, Union[bytes, Vector3Stamped]]:
+        """
+        Return the messages of one block's indicator values by topic.
+
+        ``values`` as :meth:`IndicatorStream.process` gives them, ``stamp``
+        the block's (``builtin_interfaces/Time``), ``motor_speed`` its
+        :func:`block_speed`, rad/s (the frequencies topic).
+        """
         out = {}
         for k, sensor in enumerate(SENSOR_NAMES):
             cdr = self._cdr[sensor]
@@ -157,8 +174,8 @@ class IndicatorEncoder:
                 v = values[name]
                 out[self.topics[sensor, name]] = cdr.encode(
                     stamp, float(v[2 * k]), float(v[2 * k + 1]))
-        speed = float(np.mean(block['motor_speed'])) if len(block) else 0.0
-        f = frequencies(config, speed if np.isfinite(speed) else 0.0)
+        f = frequencies(config, motor_speed
+                        if np.isfinite(motor_speed) else 0.0)
         out[FREQUENCIES_TOPIC] = self._cdr_spindle.encode(
             stamp, f['pinion_shaft_hz'], f['wheel_shaft_hz'], f['mesh_hz'])
         return out

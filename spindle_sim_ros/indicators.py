@@ -51,7 +51,7 @@ Shaft and mesh frequencies are not from the samples but from the model's
 speed (:func:`frequencies`), as in the fault labels.
 """
 
-from typing import Dict, Tuple
+from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 from scipy import signal
@@ -223,18 +223,53 @@ class IndicatorStream:
 
         """
         a = _channels_first(accel)
-        out = _statistics(a)
-        v = self._velocity(a)
-        n = a.shape[1]
-        out['velocity_rms'] = np.sqrt(np.einsum('ij,ij->i', v, v) / n) \
-            if n else np.zeros(a.shape[0])
-        for name, value in out.items():
-            if not np.all(np.isfinite(value)):
-                out[name] = np.nan_to_num(value, nan=0.0, posinf=0.0,
-                                          neginf=0.0)
+        out = _indicators(a, self._velocity(a))
         if not np.all(np.isfinite(self._zi)):
             self.reset()  # one bad block must not poison the next ones
         return out
+
+    def process_blocks(self, a: np.ndarray, sizes: Sequence[int]
+                       ) -> List[Dict[str, np.ndarray]]:
+        """
+        Return :meth:`process` of consecutive blocks, in one filter call.
+
+        The same values as one :meth:`process` call per block (the
+        filter runs sample by sample, so its state after a block is the
+        one a separate call would carry), for a writer that handles many
+        blocks at once.
+
+        Parameters
+        ----------
+        a : ndarray, shape (channels, sum(sizes))
+            The blocks' accelerations side by side, channels first, m/s^2.
+        sizes : sequence of int
+            Samples of each block.
+
+        """
+        bounds = np.cumsum([0, *sizes])
+        zi = self._zi
+        v = self._velocity(a) if np.all(np.isfinite(a)) else None
+        if v is None or not np.all(np.isfinite(self._zi)):
+            # a non-finite block resets the filter after it: block by block
+            self._zi = zi
+            return [self.process(a[:, s:e].T)
+                    for s, e in zip(bounds[:-1], bounds[1:])]
+        return [_indicators(np.ascontiguousarray(a[:, s:e]),
+                            np.ascontiguousarray(v[:, s:e]))
+                for s, e in zip(bounds[:-1], bounds[1:])]
+
+
+def _indicators(a: np.ndarray, v: np.ndarray) -> Dict[str, np.ndarray]:
+    # the indicators of one block (channels first) and its velocity
+    out = _statistics(a)
+    n = a.shape[1]
+    out['velocity_rms'] = np.sqrt(np.einsum('ij,ij->i', v, v) / n) \
+        if n else np.zeros(a.shape[0])
+    for name, value in out.items():
+        if not np.all(np.isfinite(value)):
+            out[name] = np.nan_to_num(value, nan=0.0, posinf=0.0,
+                                      neginf=0.0)
+    return out
 
 
 def frequencies(config: SpindleConfig, motor_speed: float

@@ -263,16 +263,28 @@ class ImuEncoder:
         if not self.raw:
             return tuple(imu_message(ns_to_time(ns), self.frame_id, x, y)
                          for ns, x, y in zip(times_ns, ax, ay))
-        n = len(times_ns)
         size = len(self._template)
+        data = self.pack(times_ns, ax, ay).tobytes()
+        return tuple(data[k * size:(k + 1) * size]
+                     for k in range(len(times_ns)))
+
+    def pack(self, times_ns: np.ndarray, ax: np.ndarray, ay: np.ndarray
+             ) -> np.ndarray:
+        """
+        Return the serialized messages as one array, a row per sample.
+
+        Only when :attr:`raw` (the layout check passed): the rows are the
+        bytes :meth:`encode` returns, for a writer that takes them whole.
+        """
+        times_ns = np.asarray(times_ns, dtype=np.int64)
+        n = len(times_ns)
         raw = np.tile(self._template, n)
         rec = raw.view(self._dtype)
         rec['sec'] = times_ns // 10 ** 9
         rec['nanosec'] = times_ns % 10 ** 9
         rec['ax'] = ax
         rec['ay'] = ay
-        data = raw.tobytes()
-        return tuple(data[k * size:(k + 1) * size] for k in range(n))
+        return raw.reshape(n, len(self._template))
 
 
 def _serialize(msg) -> bytes:
@@ -317,6 +329,43 @@ def diagnostic_array(stamp: Time, statuses: Sequence[DiagnosticStatus]
     msg = DiagnosticArray()
     msg.header.stamp = stamp
     msg.status = list(statuses)
+    return msg
+
+
+# -- joint_states, mesh_force -------------------------------------------------
+
+#: joint_states names, the order of each of its arrays
+JOINT_NAMES = ('motor', 'spindle')
+#: the channels of a sample row giving joint_states' position, velocity
+#: and effort, per joint in JOINT_NAMES order
+JOINT_CHANNELS = (('motor_angle', 'spindle_angle'),
+                  ('motor_speed', 'spindle_speed'),
+                  ('motor_torque', 'load_torque'))
+
+
+def joint_values(row: np.ndarray) -> Tuple[float, ...]:
+    """Return position, velocity, effort of both joints from a sample row."""
+    idx = CHANNELS.index
+    return tuple(float(row[idx(c)]) for group in JOINT_CHANNELS
+                 for c in group)
+
+
+def joint_state(header: Header, values: Sequence[float]) -> JointState:
+    """Return the JointState of :func:`joint_values` (rad, rad/s, N m)."""
+    msg = JointState()
+    msg.header = header
+    msg.name = list(JOINT_NAMES)
+    msg.position = [float(v) for v in values[0:2]]
+    msg.velocity = [float(v) for v in values[2:4]]
+    msg.effort = [float(v) for v in values[4:6]]
+    return msg
+
+
+def mesh_force(header: Header, force: float) -> WrenchStamped:
+    """Return the mesh force (N, along the line of action) as a wrench."""
+    msg = WrenchStamped()
+    msg.header = header
+    msg.wrench.force.x = float(force)
     return msg
 
 
@@ -529,25 +578,29 @@ class BlockEncoder:
     def joint_states(self, block: Block) -> JointState:
         """Return motor and spindle angle, speed and torque at the last sample."""
         last = len(block) - 1
-        msg = JointState()
-        msg.header = self.header(block.start_index + last, self.frame_spindle)
-        msg.name = ['motor', 'spindle']
-        row = block.data[last]
-        idx = CHANNELS.index
-        msg.position = [float(row[idx('motor_angle')]),
-                        float(row[idx('spindle_angle')])]
-        msg.velocity = [float(row[idx('motor_speed')]),
-                        float(row[idx('spindle_speed')])]
-        msg.effort = [float(row[idx('motor_torque')]),
-                      float(row[idx('load_torque')])]
-        return msg
+        return joint_state(self.header(block.start_index + last,
+                                       self.frame_spindle),
+                           joint_values(block.data[last]))
 
     def mesh_force(self, block: Block) -> WrenchStamped:
         """Return the block's mean mesh force, stamped at its first sample."""
-        msg = WrenchStamped()
-        msg.header = self.header(block.start_index, self.frame_mesh)
-        msg.wrench.force.x = float(np.mean(block['mesh_force']))
-        return msg
+        return mesh_force(self.header(block.start_index, self.frame_mesh),
+                          float(np.mean(block['mesh_force'])))
+
+    def measure(self, block: Block, config: Optional[SpindleConfig] = None
+                ) -> Tuple[np.ndarray, np.ndarray]:
+        """
+        Return the sensor readings and tacho pulse of the next block.
+
+        The first step of :meth:`encode` (same parameters), for a writer
+        that packs many blocks' messages at once
+        (:mod:`spindle_sim_ros.bag_chunk`): the noise streams move on.
+        """
+        self._follow(block)
+        if config is not None and config is not self._sensor_config:
+            self._sensor_config = config
+            self.sensors.configure(config)
+        return self.sensors.measure(block)
 
     def encode(self, block: Block, config: Optional[SpindleConfig] = None,
                resync: bool = False) -> EncodedBlock:
@@ -578,11 +631,7 @@ class BlockEncoder:
             (nothing is changed then).
 
         """
-        self._follow(block)
-        if config is not None and config is not self._sensor_config:
-            self._sensor_config = config
-            self.sensors.configure(config)
-        readings, pulse = self.sensors.measure(block)
+        readings, pulse = self.measure(block, config)
         return EncodedBlock(
             vibration=self.vibration(block.start_index, readings, pulse),
             truth=self.truth(block, resync),

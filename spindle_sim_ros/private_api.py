@@ -120,8 +120,9 @@ class BulkMcap:
             offsets.append((cid, st.bio.tell()))
             rec = BytesIO()
             sm.write_uint16(rec, cid)
-            sm.write_uint32(rec, len(msgs) * 16)
-            rec.write(np.asarray(msgs, dtype='<u8').tobytes())
+            index = _index_bytes(msgs)
+            sm.write_uint32(rec, len(index))
+            rec.write(index)
             sm.write_record(st.bio, 0x07, rec)
         rec = BytesIO()
         sm.write_uint64(rec, chunk.message_start_time)
@@ -171,7 +172,17 @@ class BulkMcap:
             for p in payloads:
                 self.writer.write(connection, imu_stamp(p), p)
             return
-        body = np.frombuffer(joined, np.uint8).reshape(n, size)
+        self.write_array(connection, np.frombuffer(joined, np.uint8)
+                         .reshape(n, size))
+
+    def write_array(self, connection, body: np.ndarray) -> None:
+        """
+        Write serialized messages given as rows of a uint8 array.
+
+        One call is one :meth:`write` (the chunk may close after it):
+        log time = each row's header stamp.
+        """
+        n, size = body.shape
         # header.stamp: sec, nanosec after the 4-byte CDR encapsulation
         stamp = body[:, 4:12].copy().view('<u4')
         times = stamp[:, 0].astype(np.int64) * 10 ** 9 + stamp[:, 1]
@@ -196,8 +207,10 @@ class BulkMcap:
         base = chunk.bio.tell()
         chunk.bio.write(raw.tobytes())
         first, last = int(times.min()), int(times.max())
-        chunk.msgs[connection.id].extend(
-            zip(times.tolist(), range(base, base + n * rec_size, rec_size)))
+        # the chunk's message index entries as one (n, 2) array (rosbags
+        # keeps (time, offset) tuples; _close_chunk takes both)
+        chunk.msgs[connection.id].append(np.column_stack((
+            times, base + rec_size * np.arange(n, dtype=np.int64))))
         chunk.message_start_time = min(first, chunk.message_start_time)
         chunk.message_end_time = max(last, chunk.message_end_time)
         st.message_start_time = min(first, st.message_start_time)
@@ -209,3 +222,63 @@ class BulkMcap:
         w.max_timestamp = max(last, w.max_timestamp)
         if chunk.bio.tell() > 2 ** 20:
             st.close_chunk()
+
+    def write_units(self, units) -> None:
+        """
+        Write messages in order: what ``Writer.write`` would, in one loop.
+
+        Parameters
+        ----------
+        units : iterable of (connection, log time, payload)
+            A single message (``bytes``, log time in ns, as
+            ``Writer.write`` takes it; the chunk closes after it when
+            full, as rosbags closes it), or a uint8 array of serialized
+            messages, one per row, log time None (one :meth:`write_array`).
+
+        """
+        st, w = self.storage, self.writer
+        pack = _RECORD.pack
+        for connection, stamp, payload in units:
+            if stamp is None:
+                self.write_array(connection, payload)
+                continue
+            cid = connection.id
+            chunk = st.chunk
+            bio = chunk.bio
+            chunk.msgs[cid].append((stamp, bio.tell()))
+            # rosbags' record: opcode, length, channel, sequence 0, log
+            # and publish time, the data
+            bio.write(pack(0x05, 22 + len(payload), cid, 0, stamp, stamp))
+            bio.write(payload)
+            if stamp < chunk.message_start_time:
+                chunk.message_start_time = stamp
+            if stamp > chunk.message_end_time:
+                chunk.message_end_time = stamp
+            st.message_start_time = min(stamp, st.message_start_time)
+            st.message_end_time = max(stamp, st.message_end_time)
+            st.channel_stats[cid] += 1
+            w.counts[cid] += 1
+            w.min_timestamp = min(stamp, w.min_timestamp)
+            w.max_timestamp = max(stamp, w.max_timestamp)
+            if bio.tell() > 2 ** 20:
+                st.close_chunk()
+
+
+def _index_bytes(entries) -> bytes:
+    """Return a chunk's (time, offset) index entries as uint64 bytes."""
+    parts, run = [], []
+    for entry in entries:
+        if isinstance(entry, np.ndarray):
+            if run:
+                parts.append(np.asarray(run, dtype=np.int64))
+                run = []
+            parts.append(entry)
+        else:
+            run.append(entry)
+    if run:
+        parts.append(np.asarray(run, dtype=np.int64))
+    return np.concatenate(parts).astype('<u8').tobytes() if parts else b''
+
+
+#: the fixed part of an MCAP Message record (rosbags' layout)
+_RECORD = struct.Struct('<BQHIQQ')

@@ -16,12 +16,16 @@
 rosbag2 (MCAP) recordings of model runs, and reading them back.
 
 :class:`BagRecorder` writes what the ``sim`` node would publish for the same
-blocks: the messages come from the node's own
-:class:`~spindle_sim_ros.messages.BlockEncoder` and are serialized by
-rclpy's serializer, except the two hot streams, each with a packer that
-is checked against rclpy at start (the Imu stream by the encoder's numpy
-serializer, the PointCloud2 clouds by :class:`_CloudCdr`), so topic names,
-types, field layouts and header stamps are the node's. The log time of
+blocks: the messages are the node's own
+(:class:`~spindle_sim_ros.messages.BlockEncoder`,
+:class:`~spindle_sim_ros.indicator_topics.IndicatorEncoder`), so topic
+names, types, field layouts and header stamps are the node's. By default
+the messages of :attr:`BagRecorder.CHUNK_BLOCKS` blocks are packed at once
+by :mod:`spindle_sim_ros.bag_chunk` (byte templates checked against rclpy,
+numpy over the chunk) and written into the MCAP chunk in one loop
+(:meth:`~spindle_sim_ros.private_api.BulkMcap.write_units`); ``fast=False``
+builds and writes every message one by one as the node builds it, and
+gives the same file byte for byte (test_recording_golden). The log time of
 every message is its header stamp (simulated time), so a bag starts at
 t = 0 and its time axis is the simulation's.
 
@@ -44,12 +48,12 @@ arrays with rosbags alone (no rclpy).
 
 import json
 import os
-import struct
 from typing import Any, Dict, Iterable, Optional
 
 import numpy as np
 
 from . import interface
+from .bag_chunk import canonical_cdr, ChunkPacker, CloudCdr, FixedCdr
 from .model import Block, Commands, SIGNALS, SpindleConfig
 from .model.plausibility import limits
 from .node_params import NodeParams
@@ -102,6 +106,11 @@ class BagRecorder:
         as the node reports them (default: the node's defaults).
     compression : str
         ``'none'`` or ``'zstd'`` (zstd-compressed MCAP chunks).
+    fast : bool
+        Pack the messages of :attr:`CHUNK_BLOCKS` blocks at once
+        (:mod:`spindle_sim_ros.bag_chunk`; the bag is byte for byte the
+        same). False: every block's messages are built, serialized and
+        written as the node builds them, one by one (the reference).
 
     Notes
     -----
@@ -110,6 +119,9 @@ class BagRecorder:
 
     """
 
+    #: blocks packed per round on the fast path (about 1 s at the defaults)
+    CHUNK_BLOCKS = 25
+
     def __init__(self, path: str, config: SpindleConfig,
                  block_size: int = 1024, frame_prefix: str = '',
                  hardware_id: str = 'virtual_spindle',
@@ -117,7 +129,7 @@ class BagRecorder:
                  custom_data: Optional[Dict[str, str]] = None,
                  real_time_factor: Optional[float] = None,
                  max_lag: Optional[float] = None,
-                 compression: str = 'none'):
+                 compression: str = 'none', fast: bool = True):
         from rclpy.serialization import serialize_message
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.typesys import get_typestore, Stores
@@ -176,8 +188,19 @@ class BagRecorder:
                 resolve(namespace, row.name), row.type, typestore=typestore,
                 offered_qos_profiles=[_qos(row, depth)])
         self._bulk = BulkMcap.attach(self.writer)
-        self._clouds = {'vibration': _CloudCdr(serialize_message),
-                        'truth': _CloudCdr(serialize_message)}
+        self._clouds = {'vibration': CloudCdr(serialize_message),
+                        'truth': CloudCdr(serialize_message)}
+        self._canonical = {
+            topic: canonical_cdr(typestore, conn.msgtype, serialize_message)
+            for topic, conn in self.connections.items()}
+        # the fast path: records queue in the packer, written per chunk
+        self._packer = ChunkPacker(self) if fast and self._bulk is not None \
+            else None
+        self._late = None  # the current block's queued records
+        if self._packer is not None and '/clock' in self.connections:
+            from rosgraph_msgs.msg import Clock
+            self._clock = FixedCdr(lambda stamp, v: Clock(clock=stamp), 0,
+                                   self._canonical['/clock'])
         # fault labels: at t = 0, then whenever they change (the node's
         # tracker), evaluated at each block's last sample
         from .fault_labels import current_labels, label_array, \
@@ -198,18 +221,17 @@ class BagRecorder:
                     labels, self._messages.index_to_time(index, self.rate),
                     self.hardware_id))
 
+    def _cdr(self, topic: str, msg) -> bytes:
+        # rclpy's bytes with the padding zeroed (bag_chunk.canonical_cdr)
+        return msg if isinstance(msg, bytes) else \
+            self._canonical[topic](msg)
+
     def _write(self, topic: str, stamp_ns: int, msg) -> None:
-        if isinstance(msg, bytes):
-            data = msg
-        else:
-            # rclpy leaves the CDR alignment padding uninitialised (bytes
-            # of whatever was in memory), so the same message could be
-            # written as different bytes; rosbags' serializer zeroes it
-            # and a run's bag is reproducible byte for byte
-            conn = self.connections[topic]
-            ts = self._typestore
-            data = ts.serialize_cdr(ts.deserialize_cdr(
-                self._serialize(msg), conn.msgtype), conn.msgtype)
+        data = self._cdr(topic, msg)
+        if self._late is not None:
+            # after the block's own messages, written with its chunk
+            self._late.append((topic, int(stamp_ns), data))
+            return
         self.writer.write(self.connections[topic], int(stamp_ns), data)
         self.counts[topic] = self.counts.get(topic, 0) + 1
 
@@ -234,6 +256,20 @@ class BagRecorder:
             sets its level, as in the node.
 
         """
+        if self._packer is not None:
+            # the sensor readings now (their noise streams), the messages
+            # with the chunk; what follows the block's messages queues
+            readings, pulse = self.encoder.measure(block, model.config)
+            self._late = self._packer.add(block, readings, pulse,
+                                          model.config)
+            try:
+                self._after_block(block, commands, model, achieved_rtf,
+                                  findings)
+            finally:
+                self._late = None
+            if len(self._packer) >= self.CHUNK_BLOCKS:
+                self.flush()
+            return
         # the configuration in force: the encoder's sensor stage (readings
         # on vibration and accel/<sensor>, tacho) follows accel.* changes
         encoded = self.encoder.encode(block, model.config)
@@ -258,6 +294,12 @@ class BagRecorder:
                 stamp = imu_stamp(m) if imu.raw else \
                     _stamp_ns(m.header.stamp)
                 self._write(imu.topic, stamp, m)
+        self._after_block(block, commands, model, achieved_rtf, findings)
+
+    def _after_block(self, block: Block, commands: Commands, model,
+                     achieved_rtf: float, findings) -> None:
+        # run state, diagnostics record, /clock, fault_labels: in order
+        ns = self._messages.sample_times_ns
         state = self.run_state.update(block, commands, model)
         self.telemetry.take_block(block, state, model.config, commands,
                                   findings)
@@ -266,9 +308,13 @@ class BagRecorder:
         end = block.start_index + len(block)
         if '/clock' in self.connections:
             last = end - 1
-            from rosgraph_msgs.msg import Clock
-            self._write('/clock', int(ns(last, self.rate)[0]), Clock(
-                clock=self._messages.index_to_time(last, self.rate)))
+            stamp = int(ns(last, self.rate)[0])
+            if self._packer is not None:
+                self._write('/clock', stamp, self._clock.one(stamp, ()))
+            else:
+                from rosgraph_msgs.msg import Clock
+                self._write('/clock', stamp, Clock(
+                    clock=self._messages.index_to_time(last, self.rate)))
         # the speed at the last sample without its mesh ripple
         # (fault_labels.label_speed), as the node
         self._write_labels(end - 1, model.config,
@@ -289,11 +335,25 @@ class BagRecorder:
 
     # -- closing -------------------------------------------------------------
 
+    def flush(self) -> None:
+        """Write the queued blocks' messages (the fast path packs per chunk)."""
+        if self._packer is None or not len(self._packer):
+            return
+        conns, counts = self.connections, self.counts
+        units = self._packer.units()
+        for topic, stamp, payload in units:
+            counts[topic] = counts.get(topic, 0) + (
+                1 if stamp is not None else len(payload))
+        self._bulk.write_units([(conns[t], s, p) for t, s, p in units])
+
     def close(self) -> None:
         """Write the MCAP index and metadata.yaml (idempotent)."""
         if self._open:
             self._open = False
-            self.writer.close()
+            try:
+                self.flush()
+            finally:
+                self.writer.close()
 
     def __enter__(self) -> 'BagRecorder':
         return self
@@ -305,112 +365,6 @@ class BagRecorder:
     def size_bytes(self) -> int:
         """Return the bag's size on disk, bytes."""
         return directory_size(self.path)
-
-
-#: encapsulation header of XCDR1 little-endian (what rclpy writes)
-_CDR_LE = b'\x00\x01\x00\x00'
-
-
-class _CloudCdr:
-    """
-    Serialize the PointCloud2 of one stream (CDR), checked against rclpy.
-
-    A stream's clouds differ only in stamp, width and data, so everything
-    else is packed once. rclpy's serializer converts the 90 kB ``truth``
-    data of every block element by element and was a quarter of a batch
-    run's CPU time; here the data is one bytes copy. The first cloud is
-    serialized both ways and the result kept only if rclpy deserializes
-    it to an equal message; otherwise (another rclpy or message layout)
-    every cloud goes through rclpy. The alignment padding is zeros (rclpy
-    leaves it uninitialised).
-
-    Parameters
-    ----------
-    serialize : callable
-        rclpy's ``serialize_message``, for the check and the fallback.
-
-    """
-
-    def __init__(self, serialize):
-        self._rclpy = serialize
-        self._key = None
-        self._ok = None
-
-    def serialize(self, msg) -> bytes:
-        """Return the CDR bytes of ``msg`` (a PointCloud2)."""
-        key = (msg.header.frame_id, msg.height,
-               tuple((f.name, f.offset, f.datatype, f.count)
-                     for f in msg.fields),
-               msg.is_bigendian, msg.point_step, msg.is_dense)
-        if self._ok is False:
-            return self._rclpy(msg)
-        if key != self._key:
-            self._key, self._parts = key, self._layout(msg)
-            self._ok = None
-        head, middle, tail = self._parts
-        data = memoryview(msg.data).cast('B')
-        stamp = struct.pack('<iI', msg.header.stamp.sec,
-                            msg.header.stamp.nanosec)
-        out = b''.join((
-            _CDR_LE, stamp, head, struct.pack('<I', msg.width), middle,
-            struct.pack('<II', msg.row_step, len(data)), data, tail))
-        if self._ok is None:
-            self._ok = self._check(msg, out)
-            if not self._ok:
-                return self._rclpy(msg)
-        return out
-
-    @staticmethod
-    def _layout(msg):
-        """Return the constant parts around stamp, width and the data."""
-        buf = bytearray(_CDR_LE)
-
-        def align(n):
-            # alignment is relative to the payload (after the 4 bytes)
-            buf.extend(b'\x00' * (-(len(buf) - 4) % n))
-
-        def string(text):
-            raw = text.encode() + b'\x00'
-            align(4)
-            buf.extend(struct.pack('<I', len(raw)) + raw)
-
-        buf.extend(b'\x00' * 8)  # stamp, filled per message
-        string(msg.header.frame_id)
-        align(4)
-        buf.extend(struct.pack('<I', msg.height))
-        head = bytes(buf[12:])
-        buf.extend(b'\x00' * 4)  # width
-        mark = len(buf)
-        buf.extend(struct.pack('<I', len(msg.fields)))
-        for f in msg.fields:
-            string(f.name)
-            align(4)
-            buf.extend(struct.pack('<I', f.offset))
-            buf.extend(struct.pack('<B', f.datatype))
-            align(4)
-            buf.extend(struct.pack('<I', f.count))
-        buf.extend(struct.pack('<?', msg.is_bigendian))
-        align(4)
-        buf.extend(struct.pack('<I', msg.point_step))
-        middle = bytes(buf[mark:])
-        # row_step and the data length follow (aligned: the buffer is at
-        # a multiple of 4 here), then the data and is_dense
-        tail = struct.pack('<?', msg.is_dense)
-        return head, middle, tail
-
-    def _check(self, msg, out: bytes) -> bool:
-        from rclpy.serialization import deserialize_message
-        try:
-            back = deserialize_message(out, type(msg))
-        except Exception:  # noqa: B902 - any failure means: use rclpy
-            return False
-        return (back.header == msg.header and back.height == msg.height
-                and back.width == msg.width and back.fields == msg.fields
-                and back.is_bigendian == msg.is_bigendian
-                and back.point_step == msg.point_step
-                and back.row_step == msg.row_step
-                and back.is_dense == msg.is_dense
-                and bytes(back.data) == bytes(msg.data))
 
 
 def _stamp_ns(stamp) -> int:

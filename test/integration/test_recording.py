@@ -194,7 +194,7 @@ def test_fast_paths_equal_rosbags_write_and_rclpy(tmp_path, monkeypatch):
     The recorder's fast paths write what rosbags' write and rclpy would.
 
     Two recordings of the same run: one with the fast paths (Imu records
-    packed with numpy, PointCloud2 serialized by ``_CloudCdr``), one with
+    packed with numpy, PointCloud2 serialized by ``CloudCdr``), one with
     ``Writer.write`` and rclpy's ``serialize_message`` for everything.
     Compared record by record through the mcap reader's index (chunk
     boundaries may differ: the fast path closes a chunk after a whole
@@ -237,7 +237,7 @@ def test_fast_paths_equal_rosbags_write_and_rclpy(tmp_path, monkeypatch):
     assert all(c._ok for c in fast._clouds.values())
     monkeypatch.setattr(recording.BulkMcap, 'attach',
                         classmethod(lambda cls, writer: None))
-    monkeypatch.setattr(recording._CloudCdr, 'serialize',
+    monkeypatch.setattr(recording.CloudCdr, 'serialize',
                         lambda self, msg: self._rclpy(msg))
     plain, plain_msgs = record('plain')
     assert plain._bulk is None
@@ -262,7 +262,8 @@ def test_read_truth_takes_a_resync_marker_anywhere(tmp_path, marked):
 
     model = SpindleModel()
     path = str(tmp_path / 'bag')
-    rec = recording.BagRecorder(path, model.config)
+    # the per-block path: it calls the node's encoder, which marks here
+    rec = recording.BagRecorder(path, model.config, fast=False)
     encode, calls = rec.encoder.encode, []
 
     def encode_marking(block, config=None, resync=False):
