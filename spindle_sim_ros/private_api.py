@@ -27,13 +27,19 @@ or rosbags silently drops a fast path:
   (rclpy's C handle), publishing serialized Imu messages without the
   Python wrapper (about half the cost per message);
 - :class:`BulkMcap`: rosbags' MCAP writer internals, writing a block's
-  Imu messages as one numpy array.
+  Imu messages as one numpy array;
+- :func:`libyaml_dumps`: rosbags' module-level ``YAML`` (ruamel, pure
+  Python: 0.1 s of CPU per bag for the QoS profiles and metadata.yaml),
+  swapped for PyYAML's libyaml emitter while a writer opens connections
+  and closes.
 """
 
 from collections import defaultdict
+from contextlib import contextmanager
 from io import BytesIO
 import struct
-from typing import Callable, Dict, Optional
+import threading
+from typing import Callable, Dict, Iterator, Optional
 
 import numpy as np
 
@@ -282,3 +288,62 @@ def _index_bytes(entries) -> bytes:
 
 #: the fixed part of an MCAP Message record (rosbags' layout)
 _RECORD = struct.Struct('<BQHIQQ')
+
+
+class _LibYaml:
+    """
+    The part of ``ruamel.yaml.YAML(typ='safe')`` rosbags' writer uses.
+
+    Dumps with PyYAML's C (libyaml) emitter, keys sorted as ruamel's safe
+    dumper sorts them: the QoS profiles come out byte for byte as
+    ruamel's; metadata.yaml holds the same keys and values (libyaml folds
+    long strings at other places). Each dump is read back with libyaml
+    and compared with its input; a difference (a type libyaml writes
+    otherwise) dumps with ruamel instead.
+    """
+
+    def __init__(self, typ: str = 'safe', **kwargs):
+        self.typ, self.kwargs = typ, kwargs
+        self.default_flow_style = False
+
+    def dump(self, data, stream) -> None:
+        """Write ``data`` as YAML into the text ``stream``."""
+        import yaml
+        text = yaml.dump(data, Dumper=yaml.CSafeDumper, allow_unicode=True,
+                         default_flow_style=self.default_flow_style,
+                         sort_keys=True)
+        if yaml.load(text, Loader=yaml.CSafeLoader) != data:
+            from ruamel.yaml import YAML
+            slow = YAML(typ=self.typ, **self.kwargs)
+            slow.default_flow_style = self.default_flow_style
+            slow.dump(data, stream)
+            return
+        stream.write(text)
+
+
+_YAML_LOCK = threading.Lock()
+
+
+@contextmanager
+def libyaml_dumps() -> Iterator[bool]:
+    """
+    Let rosbags' writer dump its YAML with libyaml inside the block.
+
+    Yields whether the swap took place (False: PyYAML has no C emitter,
+    or rosbags' writer module no longer has ``YAML``; then it is ruamel).
+    The lock makes the swap and its undoing one step per thread.
+    """
+    from rosbags.rosbag2 import writer as module
+    import yaml
+    usable = hasattr(yaml, 'CSafeDumper') and hasattr(yaml, 'CSafeLoader') \
+        and hasattr(module, 'YAML')
+    if not usable:
+        yield False
+        return
+    with _YAML_LOCK:
+        old = module.YAML
+        module.YAML = _LibYaml
+        try:
+            yield True
+        finally:
+            module.YAML = old

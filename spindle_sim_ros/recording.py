@@ -46,6 +46,7 @@ up).
 arrays with rosbags alone (no rclpy).
 """
 
+from contextlib import nullcontext
 import json
 import os
 from typing import Any, Dict, Iterable, Optional
@@ -58,7 +59,7 @@ from .model import Block, Commands, SIGNALS, SpindleConfig
 from .model.plausibility import limits
 from .node_params import NodeParams
 from .pointcloud import cloud_to_array
-from .private_api import BulkMcap, imu_stamp
+from .private_api import BulkMcap, imu_stamp, libyaml_dumps
 from .telemetry import RunState, Telemetry
 
 #: relative topic -> ROS 2 type of the topics every bag has (and /clock
@@ -179,14 +180,11 @@ class BagRecorder:
                              'or zstd')
         self.writer.open()
         self._open = True
-        # the QoS the node offers (its writer history depths)
         self.connections = {}
-        for row in interface.topics(publish_clock):
-            depth = interface.history_depth(
-                row, self.rate, config.sensor.imu_rate_hz, block_size)
-            self.connections[row.name] = self.writer.add_connection(
-                resolve(namespace, row.name), row.type, typestore=typestore,
-                offered_qos_profiles=[_qos(row, depth)])
+        # the QoS profiles' YAML by libyaml (the same bytes as ruamel's)
+        with libyaml_dumps() if fast else nullcontext():
+            self._add_connections(publish_clock, block_size, namespace)
+        self._fast = fast
         self._bulk = BulkMcap.attach(self.writer)
         self._clouds = {'vibration': CloudCdr(serialize_message),
                         'truth': CloudCdr(serialize_message)}
@@ -209,6 +207,17 @@ class BagRecorder:
         self._label_speed = label_speed
         self._labels = LabelTracker()
         self._write_labels(0, config, 0.0)
+
+    def _add_connections(self, publish_clock: bool, block_size: int,
+                         namespace: str) -> None:
+        # the QoS the node offers (its writer history depths)
+        for row in interface.topics(publish_clock):
+            depth = interface.history_depth(
+                row, self.rate, self.config.sensor.imu_rate_hz, block_size)
+            self.connections[row.name] = self.writer.add_connection(
+                resolve(namespace, row.name), row.type,
+                typestore=self._typestore,
+                offered_qos_profiles=[_qos(row, depth)])
 
     # -- writing -------------------------------------------------------------
 
@@ -353,7 +362,9 @@ class BagRecorder:
             try:
                 self.flush()
             finally:
-                self.writer.close()
+                # metadata.yaml by libyaml: the same keys and values
+                with libyaml_dumps() if self._fast else nullcontext():
+                    self.writer.close()
 
     def __enter__(self) -> 'BagRecorder':
         return self

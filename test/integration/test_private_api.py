@@ -83,3 +83,12 @@ def test_bulk_mcap_attaches_to_rosbags_writer(tmp_path):
     with BagRecorder(str(tmp_path / 'bag'), SpindleConfig()) as rec:
         assert isinstance(rec._bulk, private_api.BulkMcap), \
             'rosbags writer internals changed: BulkMcap fell back'
+
+
+def test_libyaml_dumps_swaps_rosbags_yaml():
+    from rosbags.rosbag2 import writer
+    before = writer.YAML
+    with private_api.libyaml_dumps() as swapped:
+        assert swapped, 'PyYAML has no libyaml or rosbags no writer.YAML'
+        assert writer.YAML is private_api._LibYaml
+    assert writer.YAML is before

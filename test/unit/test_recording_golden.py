@@ -19,9 +19,11 @@ The bag writer's chunk-packed path writes the per-block path's bag.
 blocks at once (``fast=True``, :mod:`spindle_sim_ros.bag_chunk`); with
 ``fast=False`` it builds every message as the node does and writes them
 one by one (the reference: the writer as it was before the packing). The
-same run recorded both ways must give the same bag: the ``.mcap`` file and
-``metadata.yaml`` byte for byte, so every message, its topic, type, QoS,
-log time and bytes, in the same order. The run starts from rest, has
+same run recorded both ways must give the same bag: the ``.mcap`` file
+byte for byte up to its metadata record (every chunk, message, index,
+schema and channel: each message's topic, type, QoS, log time and bytes,
+in the same order), the metadata (that record and ``metadata.yaml``) the
+same keys and values. The run starts from rest, has
 events inside blocks (start, a fault, a load step, a sensor change, a
 second fault, the stop), ``publish_clock``, a block size that does not
 divide the run (the last block is shorter) and the scenario text in the
@@ -37,6 +39,7 @@ from spindle_sim_ros.model import SpindleModel
 from spindle_sim_ros.model.plausibility import check_block
 from spindle_sim_ros.model.scenario import parse_scenario, ScenarioRunner
 from spindle_sim_ros.recording import BagRecorder, META_SCENARIO
+import yaml
 
 #: events off the block grid (blocks of 1000 samples = 39.0625 ms)
 EVENTS = [
@@ -96,7 +99,7 @@ def _messages(path):
 
 @pytest.fixture(scope='module')
 def bags(tmp_path_factory):
-    """The same run recorded chunk-packed and block by block."""
+    """Record the same run chunk-packed and block by block."""
     base = tmp_path_factory.mktemp('golden')
     # the same bag name: it is in metadata.yaml
     fast = _record(base / 'fast' / 'bag', True)
@@ -113,13 +116,38 @@ def test_the_packed_path_was_taken(bags):
     assert all(imu.raw for imu in fast.encoder.imu.values())
 
 
+def _metadata(path):
+    # the offset of the MCAP metadata record and its YAML, parsed
+    from mcap.reader import make_reader
+    with open(os.path.join(path, 'bag.mcap'), 'rb') as f:
+        reader = make_reader(f)
+        offset, = [m.offset for m in reader.get_summary().metadata_indexes]
+        record, = list(reader.iter_metadata())
+    return offset, yaml.safe_load(record.metadata['serialized_metadata'])
+
+
 def test_same_bag_byte_for_byte(bags):
+    """
+    The .mcap is the same file up to its metadata; the YAML the same data.
+
+    The packed path has rosbags dump its YAML with libyaml
+    (private_api.libyaml_dumps): the QoS profiles in the channel records
+    come out byte for byte as ruamel's, the metadata (the MCAP record and
+    metadata.yaml) has the same keys and values, with long strings folded
+    at other places.
+    """
     fast, plain = bags
     a, b = _files(fast.path), _files(plain.path)
     assert sorted(a) == ['bag.mcap', 'metadata.yaml']
     assert a.keys() == b.keys()
-    for name in a:
-        assert a[name] == b[name], name
+    offset, meta_a = _metadata(fast.path)
+    offset_b, meta_b = _metadata(plain.path)
+    # every chunk, its messages and index, the schemas and channels
+    assert offset == offset_b and offset > 0.99 * len(b['bag.mcap'])
+    assert a['bag.mcap'][:offset] == b['bag.mcap'][:offset]
+    assert meta_a == meta_b
+    assert yaml.safe_load(a['metadata.yaml']) == \
+        yaml.safe_load(b['metadata.yaml'])
     assert fast.counts == plain.counts
     assert list(fast.counts) == list(plain.counts)  # batch --json's order
 
@@ -140,4 +168,7 @@ def test_same_messages_read_back_with_rosbags(bags):
 def test_same_bag_with_zstd_chunks(tmp_path):
     a = _record(tmp_path / 'a' / 'bag', True, 'zstd', duration=0.5)
     b = _record(tmp_path / 'b' / 'bag', False, 'zstd', duration=0.5)
-    assert _files(a.path) == _files(b.path)
+    offset, meta = _metadata(a.path)
+    assert (offset, meta) == _metadata(b.path)
+    assert _files(a.path)['bag.mcap'][:offset] == \
+        _files(b.path)['bag.mcap'][:offset]
