@@ -29,9 +29,9 @@ Conventions:
   one point per sample, height 1, little-endian, dense.
 - The Imu stream is the hot path (two sensors x 1600 messages/s), so its
   messages are CDR-serialized in one numpy operation per block and
-  published as bytes; :class:`ImuEncoder` checks its layout against
-  rclpy's own serializer once and falls back to message objects if the
-  two ever differ. :class:`ImuSamples` says which of the two it holds.
+  published as bytes; :class:`ImuEncoder` (:mod:`.imu_encoder`) checks
+  its layout against rclpy's own serializer once and falls back to
+  message objects if the two ever differ. :class:`ImuSamples` says which of the two it holds.
 - :meth:`BlockEncoder.encode` returns an :class:`EncodedBlock`: the
   per-block messages by topic and the per-sample Imu messages by sensor.
 """
@@ -45,9 +45,12 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
-from sensor_msgs.msg import Imu, JointState, PointCloud2, PointField
+from sensor_msgs.msg import JointState, PointCloud2, PointField
 from std_msgs.msg import Header
 
+# the Imu stream's encoder and message, re-exported (imu_encoder.py)
+from .imu_encoder import imu_message, ImuEncoder, Message, \
+    ns_to_time  # noqa: F401
 from .model import Block, SpindleConfig
 from .model.daq import Decimator
 from .model.kernel import CHANNELS
@@ -67,8 +70,6 @@ VIBRATION_FIELDS: Tuple[Tuple[str, type], ...] = (
     + tuple((f'{s}_{axis}', np.float32) for s in SENSOR_NAMES
             for axis in 'xy')
     + (('tacho', np.float32),))
-
-Message = Union[object, bytes]
 
 #: a PointCloud2's points as a numpy structured array: the one decoder,
 #: :func:`spindle_sim_ros.pointcloud.cloud_to_array`, by the name the
@@ -102,12 +103,6 @@ def sample_times_ns(index: Union[int, np.ndarray], rate: float) -> np.ndarray:
     frac = float(base_q - base_int)
     offset = np.rint((index - base) * (1e9 / rate) + frac).astype(np.int64)
     return base_int + offset
-
-
-def ns_to_time(ns: int) -> Time:
-    """Return a ``builtin_interfaces/Time`` for integer nanoseconds."""
-    ns = int(ns)
-    return Time(sec=ns // 10 ** 9, nanosec=ns % 10 ** 9)
 
 
 def index_to_time(index: int, rate: float) -> Time:
@@ -183,118 +178,6 @@ def encode_cloud(header: Header, columns: Sequence[Tuple[str, np.ndarray]]
     layout = CloudLayout([(name, np.asarray(col).dtype)
                           for name, col in columns])
     return layout.pack(header, [col for _, col in columns])
-
-
-# -- Imu -------------------------------------------------------------------
-
-def imu_message(stamp: Time, frame_id: str, ax: float, ay: float) -> Imu:
-    """
-    Return one accelerometer sample as sensor_msgs/Imu.
-
-    Orientation and angular velocity are not measured: element 0 of their
-    covariance is -1, as the message definition asks. The linear
-    acceleration covariance is all zeros ("unknown"): the model's
-    accelerations are noise-free. The z axis (along the shaft) is not
-    modelled and is 0.
-    """
-    msg = Imu()
-    msg.header.stamp = stamp
-    msg.header.frame_id = frame_id
-    msg.orientation_covariance[0] = -1.0
-    msg.angular_velocity_covariance[0] = -1.0
-    msg.linear_acceleration.x = float(ax)
-    msg.linear_acceleration.y = float(ay)
-    return msg
-
-
-class ImuEncoder:
-    """
-    Serialize many Imu samples of one sensor at once (CDR, as bytes).
-
-    The message has a fixed layout once its frame_id is fixed, so a block
-    of samples is a numpy array of copies of one template with the stamp
-    and the x/y acceleration written into each row. Publishing bytes
-    (``publisher.publish(bytes)``) skips rclpy's per-message conversion.
-
-    Parameters
-    ----------
-    frame_id : str
-        Frame of every message.
-
-    """
-
-    def __init__(self, frame_id: str):
-        self.frame_id = frame_id
-        template = imu_message(Time(), frame_id, 0.0, 0.0)
-        self._template = np.frombuffer(_serialize(template), np.uint8)
-        # XCDR1 little endian: 4-byte encapsulation header, then the
-        # payload, aligned relative to its start. Header: sec, nanosec,
-        # string length (incl. NUL) and chars; then 37 float64 (orientation
-        # 4, its covariance 9, angular velocity 3, its covariance 9, linear
-        # acceleration 3, ...), the first aligned to 8.
-        payload_end_of_string = 12 + len(frame_id.encode()) + 1
-        first_double = -(-payload_end_of_string // 8) * 8
-        accel = 4 + first_double + 8 * (4 + 9 + 3 + 9)
-        self._dtype = np.dtype({'names': ['sec', 'nanosec', 'ax', 'ay'],
-                                'formats': ['<i4', '<u4', '<f8', '<f8'],
-                                'offsets': [4, 8, accel, accel + 8],
-                                'itemsize': len(self._template)})
-        # check the layout once against rclpy's serializer
-        self.raw = self._template[:4].tobytes() == b'\x00\x01\x00\x00'
-        if self.raw:
-            probe = imu_message(Time(sec=123, nanosec=456789), frame_id,
-                                -1.25e3, 6.5e-2)
-            mine = self.encode(np.array([123 * 10 ** 9 + 456789]),
-                               np.array([-1.25e3]), np.array([6.5e-2]))
-            # compare decoded (Fast CDR leaves padding bytes undefined)
-            self.raw = len(mine[0]) == len(self._template) and \
-                _deserialize(mine[0], Imu) == probe
-
-    def encode(self, times_ns: np.ndarray, ax: np.ndarray, ay: np.ndarray
-               ) -> Tuple[Message, ...]:
-        """
-        Return one serialized Imu (bytes) per sample.
-
-        Falls back to Imu message objects when the CDR layout check of the
-        constructor failed (another RMW's serialization): :attr:`raw`
-        says which.
-        """
-        times_ns = np.asarray(times_ns, dtype=np.int64)
-        if not self.raw:
-            return tuple(imu_message(ns_to_time(ns), self.frame_id, x, y)
-                         for ns, x, y in zip(times_ns, ax, ay))
-        size = len(self._template)
-        data = self.pack(times_ns, ax, ay).tobytes()
-        return tuple(data[k * size:(k + 1) * size]
-                     for k in range(len(times_ns)))
-
-    def pack(self, times_ns: np.ndarray, ax: np.ndarray, ay: np.ndarray
-             ) -> np.ndarray:
-        """
-        Return the serialized messages as one array, a row per sample.
-
-        Only when :attr:`raw` (the layout check passed): the rows are the
-        bytes :meth:`encode` returns, for a writer that takes them whole.
-        """
-        times_ns = np.asarray(times_ns, dtype=np.int64)
-        n = len(times_ns)
-        raw = np.tile(self._template, n)
-        rec = raw.view(self._dtype)
-        rec['sec'] = times_ns // 10 ** 9
-        rec['nanosec'] = times_ns % 10 ** 9
-        rec['ax'] = ax
-        rec['ay'] = ay
-        return raw.reshape(n, len(self._template))
-
-
-def _serialize(msg) -> bytes:
-    from rclpy.serialization import serialize_message
-    return serialize_message(msg)
-
-
-def _deserialize(data: bytes, msg_type):
-    from rclpy.serialization import deserialize_message
-    return deserialize_message(data, msg_type)
 
 
 # -- diagnostics -------------------------------------------------------------
