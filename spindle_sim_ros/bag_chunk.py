@@ -176,6 +176,11 @@ class ChunkPacker:
                 Header(stamp=stamp, frame_id=enc.frame_mesh), v[0]),
             1, ref('mesh_force'))
         self._types = (JointState, WrenchStamped)
+        # truth's columns in its layout's order (float64 ones first), as
+        # slices of a block's samples
+        runs64, runs32 = _runs(enc._truth64), _runs(enc._truth32)
+        self._truth = runs64 + runs32
+        self._truth_types = ['<f8'] * len(runs64) + ['<f4'] * len(runs32)
 
     def add(self, block: Block, readings: np.ndarray, pulse: np.ndarray,
             config: SpindleConfig) -> list:
@@ -221,13 +226,12 @@ class ChunkPacker:
         lasts = np.array([sample_times_ns(b['start'] + b['n'] - 1, rate)[0]
                           for b in blocks], np.int64)
         readings = np.concatenate([b['readings'] for b in blocks])
-        pulse = np.concatenate([b['pulse'] for b in blocks])
-        offsets = np.concatenate([enc._offsets(n) for n in sizes])
-        vib = _rows(len(readings), offsets, [readings, pulse[:, None]])
-        data = np.concatenate([b['data'] for b in blocks])
-        truth = _rows(len(data), offsets, [data[:, enc._truth64],
-                                           data[:, enc._truth32]],
-                      ['<f8', '<f4'])
+        # the clouds' point rows, block by block (each block's samples
+        # are still in the cache): the per-block path's bytes
+        vib = _rows(enc, bounds, [[b['readings'], b['pulse'][:, None]]
+                                  for b in blocks], ('<f4', '<f4'))
+        truth = _rows(enc, bounds, [[b['data'][:, c] for c in self._truth]
+                                    for b in blocks], self._truth_types)
         # the indicators from the clouds' float32 samples, as the node's
         accel = vib[:, 8:8 + 4 * readings.shape[1]].view('<f4')
         a = np.ascontiguousarray(accel.T, dtype=np.float64)
@@ -294,7 +298,7 @@ class ChunkPacker:
                     topic = f'accel/{sensor}'
                     ax, ay = y[:, 2 * j], y[:, 2 * j + 1]
                     if imu.raw:
-                        units.append((topic, None, imu.pack(times, ax, ay)))
+                        units.append((topic, times, imu.pack(times, ax, ay)))
                     else:
                         units.extend(
                             (topic, int(t), self.rec._cdr(topic, m))
@@ -308,20 +312,35 @@ def _sensors():
     return SENSOR_NAMES
 
 
-def _rows(n: int, offsets: np.ndarray, columns, dtypes=('<f4', '<f4')
-          ) -> np.ndarray:
-    # the point rows (n, point bytes): ``t`` (float64, the offsets), then
-    # the columns of each array cast into place (the per-block path's
-    # astype, without its copies)
-    width = 8 + sum(np.dtype(d).itemsize * c.shape[1]
-                    for c, d in zip(columns, dtypes))
-    out = np.empty((n, width), np.uint8)
-    out[:, :8].view('<f8')[:, 0] = offsets
-    pos = 8
-    for col, dt in zip(columns, dtypes):
-        end = pos + np.dtype(dt).itemsize * col.shape[1]
-        out[:, pos:end].view(dt)[...] = col
-        pos = end
+def _runs(columns: Sequence[int]) -> List[slice]:
+    """Return consecutive column indices as slices (views, not copies)."""
+    runs: List[slice] = []
+    for c in columns:
+        if runs and runs[-1].stop == c:
+            runs[-1] = slice(runs[-1].start, c + 1)
+        else:
+            runs.append(slice(c, c + 1))
+    return runs
+
+
+def _rows(enc, bounds: np.ndarray, blocks, dtypes) -> np.ndarray:
+    """
+    Return the point rows of a chunk's clouds, (samples, point bytes).
+
+    ``t`` (float64, s since the block's stamp), then per block its arrays
+    cast into place (the per-block path's ``astype``, without the copies).
+    """
+    width = 8 + sum(np.dtype(d).itemsize * a.shape[1]
+                    for a, d in zip(blocks[0], dtypes))
+    out = np.empty((int(bounds[-1]), width), np.uint8)
+    for s, e, arrays in zip(bounds[:-1], bounds[1:], blocks):
+        rows = out[s:e]
+        rows[:, :8].view('<f8')[:, 0] = enc._offsets(e - s)
+        pos = 8
+        for a, dt in zip(arrays, dtypes):
+            end = pos + np.dtype(dt).itemsize * a.shape[1]
+            rows[:, pos:end].view(dt)[...] = a
+            pos = end
     return out
 
 

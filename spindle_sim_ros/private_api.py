@@ -96,6 +96,8 @@ class BulkMcap:
     #: MCAP Message record: opcode, length, channel id, sequence,
     #: log time, publish time, then the data
     HEADER = 1 + 8 + 2 + 4 + 8 + 8
+    #: offset of the log time in the record
+    _TIMES = 1 + 8 + 2 + 4
 
     def __init__(self, writer):
         self.writer = writer
@@ -181,32 +183,28 @@ class BulkMcap:
         self.write_array(connection, np.frombuffer(joined, np.uint8)
                          .reshape(n, size))
 
-    def write_array(self, connection, body: np.ndarray) -> None:
+    def write_array(self, connection, body: np.ndarray,
+                    times: Optional[np.ndarray] = None) -> None:
         """
         Write serialized messages given as rows of a uint8 array.
 
         One call is one :meth:`write` (the chunk may close after it):
-        log time = each row's header stamp.
+        log time = each row's header stamp (``times``, ns, when the caller
+        has them).
         """
         n, size = body.shape
-        # header.stamp: sec, nanosec after the 4-byte CDR encapsulation
-        stamp = body[:, 4:12].copy().view('<u4')
-        times = stamp[:, 0].astype(np.int64) * 10 ** 9 + stamp[:, 1]
+        if times is None:
+            # header.stamp: sec, nanosec after the 4-byte encapsulation
+            stamp = body[:, 4:12].copy().view('<u4')
+            times = stamp[:, 0].astype(np.int64) * 10 ** 9 + stamp[:, 1]
         rec_size = self.HEADER + size
-        dtype = np.dtype({'names': ['op', 'length', 'channel', 'sequence',
-                                    'log_time', 'publish_time'],
-                          'formats': ['u1', '<u8', '<u2', '<u4', '<u8',
-                                      '<u8'],
-                          'offsets': [0, 1, 9, 11, 15, 23],
-                          'itemsize': rec_size})
         raw = np.empty((n, rec_size), np.uint8)
-        rec = raw.view(dtype).reshape(n)
-        rec['op'] = 0x05
-        rec['length'] = rec_size - 9
-        rec['channel'] = connection.id
-        rec['sequence'] = 0  # rosbags writes 0 too
-        rec['log_time'] = times
-        rec['publish_time'] = times
+        # opcode, length, channel, sequence (0, as rosbags), then the log
+        # and publish times
+        raw[:, :self._TIMES] = np.frombuffer(_RECORD.pack(
+            0x05, rec_size - 9, connection.id, 0, 0, 0)[:self._TIMES],
+            np.uint8)
+        raw[:, self._TIMES:self.HEADER].view('<i8')[...] = times[:, None]
         raw[:, self.HEADER:] = body
         st = self.storage
         chunk = st.chunk
@@ -236,17 +234,18 @@ class BulkMcap:
         Parameters
         ----------
         units : iterable of (connection, log time, payload)
-            A single message (``bytes``, log time in ns, as
+            A single message (``bytes``, log time an int, ns, as
             ``Writer.write`` takes it; the chunk closes after it when
             full, as rosbags closes it), or a uint8 array of serialized
-            messages, one per row, log time None (one :meth:`write_array`).
+            messages, one per row, with their log times as an int64 array
+            (one :meth:`write_array`).
 
         """
         st, w = self.storage, self.writer
         pack = _RECORD.pack
         for connection, stamp, payload in units:
-            if stamp is None:
-                self.write_array(connection, payload)
+            if not isinstance(stamp, int):
+                self.write_array(connection, payload, stamp)
                 continue
             cid = connection.id
             chunk = st.chunk

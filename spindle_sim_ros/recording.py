@@ -352,7 +352,7 @@ class BagRecorder:
         units = self._packer.units()
         for topic, stamp, payload in units:
             counts[topic] = counts.get(topic, 0) + (
-                1 if stamp is not None else len(payload))
+                1 if isinstance(stamp, int) else len(payload))
         self._bulk.write_units([(conns[t], s, p) for t, s, p in units])
 
     def close(self) -> None:
