@@ -139,10 +139,11 @@ class ChunkPacker:
     Per block, :meth:`add` takes what must be taken in order (the sensor
     readings, whose noise streams move on, and the messages the recorder
     writes after the block's own: ``/clock``, ``fault_labels``,
-    ``diagnostics``); :meth:`units` then encodes every stream of the
-    chunk with one numpy pass (the Imu decimation, the indicators'
-    velocity filter, the clouds' points) and returns the records in the
-    per-block order for :meth:`BulkMcap.write_units
+    ``diagnostics``); :meth:`units` then encodes the chunk's streams with
+    a few numpy operations each (the clouds' point rows, the indicators'
+    velocity filter in one call, the fixed-layout messages as one array;
+    the Imu decimator still block by block) and returns the records in
+    the per-block order for :meth:`BulkMcap.write_units
     <spindle_sim_ros.private_api.BulkMcap.write_units>`.
 
     Parameters
@@ -153,8 +154,6 @@ class ChunkPacker:
     """
 
     def __init__(self, recorder):
-        from geometry_msgs.msg import WrenchStamped
-        from sensor_msgs.msg import JointState
         from std_msgs.msg import Header
 
         from . import messages
@@ -175,7 +174,6 @@ class ChunkPacker:
             lambda stamp, v: messages.mesh_force(
                 Header(stamp=stamp, frame_id=enc.frame_mesh), v[0]),
             1, ref('mesh_force'))
-        self._types = (JointState, WrenchStamped)
         # truth's columns in its layout's order (float64 ones first), as
         # slices of a block's samples
         runs64, runs32 = _runs(enc._truth64), _runs(enc._truth32)
@@ -190,7 +188,9 @@ class ChunkPacker:
         Parameters
         ----------
         block : Block
-            The block (its samples are kept until the chunk is packed).
+            The block (its samples are read when the chunk is packed;
+            a view is copied, an array of its own must not change after
+            this call).
         readings, pulse : ndarray
             :meth:`BlockEncoder.measure
             <spindle_sim_ros.messages.BlockEncoder.measure>` of the block.
@@ -200,8 +200,10 @@ class ChunkPacker:
         """
         late: list = []
         n = len(block)
+        # a view may be of a buffer its owner reuses for the next block
+        data = block.data if block.data.flags.owndata else block.data.copy()
         self.pending.append({
-            'start': block.start_index, 'n': n, 'data': block.data,
+            'start': block.start_index, 'n': n, 'data': data,
             'readings': readings, 'pulse': pulse, 'config': config,
             'joint': joint_values(block.data[n - 1]),
             'mesh': float(np.mean(block['mesh_force'])),

@@ -264,6 +264,13 @@ class BagRecorder:
             checks the block); the worst since the last diagnostics message
             sets its level, as in the node.
 
+        Notes
+        -----
+        On the packed path (``fast=True``) the block's messages are
+        written with its chunk (every :attr:`CHUNK_BLOCKS` blocks,
+        :meth:`flush`, :meth:`close`); its samples are read then, so they
+        must not change after this call.
+
         """
         if self._packer is not None:
             # the sensor readings now (their noise streams), the messages
