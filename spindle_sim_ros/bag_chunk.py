@@ -284,28 +284,36 @@ class ChunkPacker:
 
     def _imu(self, readings: np.ndarray, bounds: np.ndarray) -> List[list]:
         # the decimator block by block, as the per-block path calls it
-        # (its outputs do not depend on the blocks, but the last bits of
-        # its dot products might on the size of the call); the messages
-        # packed as rows
-        enc = self.rec.encoder
-        out: List[list] = []
+        # (the last bits of its dot products might depend on the size of
+        # the call); the messages and their MCAP records for the chunk at
+        # once, a slice per block
+        rec, enc = self.rec, self.rec.encoder
+        times, ys, cut = [], [], [0]
         for s, e in zip(bounds[:-1], bounds[1:]):
             index, y = enc.decimator.process(readings[s:e])
-            units = []
             if len(index):
                 enc.imu_index = index + enc._offset
-                times = sample_times_ns(enc.imu_index, enc.rate)
-                for j, sensor in enumerate(_sensors()):
-                    imu = enc.imu[sensor]
-                    topic = f'accel/{sensor}'
-                    ax, ay = y[:, 2 * j], y[:, 2 * j + 1]
-                    if imu.raw:
-                        units.append((topic, times, imu.pack(times, ax, ay)))
-                    else:
-                        units.extend(
-                            (topic, int(t), self.rec._cdr(topic, m))
-                            for t, m in zip(times, imu.encode(times, ax, ay)))
-            out.append(units)
+                times.append(sample_times_ns(enc.imu_index, enc.rate))
+                ys.append(y)
+            cut.append(cut[-1] + len(index))
+        out: List[list] = [[] for _ in range(len(bounds) - 1)]
+        if not times:
+            return out
+        times, y = np.concatenate(times), np.concatenate(ys)
+        for j, sensor in enumerate(_sensors()):
+            imu, topic = enc.imu[sensor], f'accel/{sensor}'
+            ax, ay = y[:, 2 * j], y[:, 2 * j + 1]
+            if imu.raw:
+                rows = rec._bulk.records(rec.connections[topic],
+                                         imu.pack(times, ax, ay), times)
+                for k, (s, e) in enumerate(zip(cut[:-1], cut[1:])):
+                    if e > s:
+                        out[k].append((topic, times[s:e], rows[s:e]))
+                continue
+            msgs = imu.encode(times, ax, ay)
+            for k, (s, e) in enumerate(zip(cut[:-1], cut[1:])):
+                out[k].extend((topic, int(t), self.rec._cdr(topic, m))
+                              for t, m in zip(times[s:e], msgs[s:e]))
         return out
 
 

@@ -111,17 +111,21 @@ class BulkMcap:
         from rosbags.rosbag2 import storage_mcap as sm
         st = self.storage
         chunk = st.chunk
-        rec = BytesIO()
-        sm.write_uint64(rec, chunk.message_start_time)
-        sm.write_uint64(rec, chunk.message_end_time)
-        sm.write_uint64(rec, chunk.bio.tell())
-        sm.write_uint32(rec, 0)
-        compressed = st.compressor(chunk.bio.getvalue())
-        sm.write_string(rec, st.compression)
-        sm.write_uint64(rec, len(compressed))
-        rec.write(compressed)
+        # the Chunk record as rosbags writes it (times, size, crc 0, the
+        # compression's name, the data), the 1 MB of data not copied into
+        # an intermediate record
+        compressed = st.compressor(chunk.bio.getbuffer())
+        name = st.compression.encode()
+        head = struct.pack('<QQQII', chunk.message_start_time,
+                           chunk.message_end_time, chunk.bio.tell(), 0,
+                           len(name)) + name + \
+            struct.pack('<Q', len(compressed))
         chunk_start = st.bio.tell()
-        sm.write_record(st.bio, 0x06, rec)
+        st.bio.write(struct.pack('<BQ', 0x06, len(head) + len(compressed)))
+        st.bio.write(head)
+        st.bio.write(compressed)
+        size = len(compressed)
+        del compressed  # the view of chunk.bio, before the chunk goes
         chunk_end = st.bio.tell()
         offsets = []
         for cid, msgs in chunk.msgs.items():
@@ -143,7 +147,7 @@ class BulkMcap:
             sm.write_uint64(rec, offset)
         sm.write_uint64(rec, st.bio.tell() - chunk_end)
         sm.write_string(rec, st.compression)
-        sm.write_uint64(rec, len(compressed))
+        sm.write_uint64(rec, size)
         sm.write_uint64(rec, chunk.bio.tell())
         st.chunks.append(rec)
         st.chunk = type(chunk)(2 ** 63 - 1, 0, BytesIO(), defaultdict(list))
@@ -192,11 +196,22 @@ class BulkMcap:
         log time = each row's header stamp (``times``, ns, when the caller
         has them).
         """
-        n, size = body.shape
         if times is None:
             # header.stamp: sec, nanosec after the 4-byte encapsulation
             stamp = body[:, 4:12].copy().view('<u4')
             times = stamp[:, 0].astype(np.int64) * 10 ** 9 + stamp[:, 1]
+        self._write_records(connection, self.records(connection, body,
+                                                     times), times)
+
+    def records(self, connection, body: np.ndarray, times: np.ndarray
+                ) -> np.ndarray:
+        """
+        Return the MCAP Message records of serialized messages, a row each.
+
+        ``body`` holds one message per row, ``times`` their log times, ns;
+        rows of the result (any slice of them) go to :meth:`write_units`.
+        """
+        n, size = body.shape
         rec_size = self.HEADER + size
         raw = np.empty((n, rec_size), np.uint8)
         # opcode, length, channel, sequence (0, as rosbags), then the log
@@ -204,12 +219,20 @@ class BulkMcap:
         raw[:, :self._TIMES] = np.frombuffer(_RECORD.pack(
             0x05, rec_size - 9, connection.id, 0, 0, 0)[:self._TIMES],
             np.uint8)
-        raw[:, self._TIMES:self.HEADER].view('<i8')[...] = times[:, None]
+        raw[:, self._TIMES:self.HEADER].view('<i8')[...] = \
+            np.asarray(times, np.int64)[:, None]
         raw[:, self.HEADER:] = body
+        return raw
+
+    def _write_records(self, connection, raw: np.ndarray,
+                       times: np.ndarray) -> None:
+        # records of :meth:`records` into the chunk, then what
+        # Writer.write updates (one call: the chunk may close after it)
+        n, rec_size = raw.shape
         st = self.storage
         chunk = st.chunk
         base = chunk.bio.tell()
-        chunk.bio.write(raw.tobytes())
+        chunk.bio.write(np.ascontiguousarray(raw).data)
         first, last = int(times.min()), int(times.max())
         # the chunk's message index entries as one (n, 2) array (rosbags
         # keeps (time, offset) tuples; _close_chunk takes both)
@@ -236,16 +259,15 @@ class BulkMcap:
         units : iterable of (connection, log time, payload)
             A single message (``bytes``, log time an int, ns, as
             ``Writer.write`` takes it; the chunk closes after it when
-            full, as rosbags closes it), or a uint8 array of serialized
-            messages, one per row, with their log times as an int64 array
-            (one :meth:`write_array`).
+            full, as rosbags closes it), or rows of :meth:`records` with
+            their log times as an int64 array (as one :meth:`write_array`).
 
         """
         st, w = self.storage, self.writer
         pack = _RECORD.pack
         for connection, stamp, payload in units:
             if not isinstance(stamp, int):
-                self.write_array(connection, payload, stamp)
+                self._write_records(connection, payload, stamp)
                 continue
             cid = connection.id
             chunk = st.chunk
