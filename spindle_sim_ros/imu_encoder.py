@@ -75,7 +75,7 @@ class ImuEncoder:
     def __init__(self, frame_id: str):
         self.frame_id = frame_id
         template = imu_message(Time(), frame_id, 0.0, 0.0)
-        self._template = np.frombuffer(_serialize(template), np.uint8)
+        self._template = np.frombuffer(_serialize(template), np.uint8).copy()
         # XCDR1 little endian: 4-byte encapsulation header, then the
         # payload, aligned relative to its start. Header: sec, nanosec,
         # string length (incl. NUL) and chars; then 37 float64 (orientation
@@ -83,6 +83,10 @@ class ImuEncoder:
         # acceleration 3, ...), the first aligned to 8.
         payload_end_of_string = 12 + len(frame_id.encode()) + 1
         first_double = -(-payload_end_of_string // 8) * 8
+        # rclpy leaves the padding before the first double uninitialised
+        # (a frame_id whose length is not 3 mod 8): zeros, so the same
+        # samples are the same bytes in every run
+        self._template[4 + payload_end_of_string:4 + first_double] = 0
         accel = 4 + first_double + 8 * (4 + 9 + 3 + 9)
         self._dtype = np.dtype({'names': ['sec', 'nanosec', 'ax', 'ay'],
                                 'formats': ['<i4', '<u4', '<f8', '<f8'],

@@ -76,6 +76,11 @@ class _VectorCdr:
         # the payload's start
         end = 12 + len(frame_id.encode()) + 1
         self._offset = 4 + -(-end // 8) * 8
+        # rclpy leaves that alignment padding uninitialised: zeros, so the
+        # same values are the same bytes in every run
+        self._template = self._template[:4 + end] + \
+            bytes(max(0, self._offset - 4 - end)) + \
+            self._template[self._offset:]
         self.raw = self._template[:4] == b'\x00\x01\x00\x00' and \
             len(self._template) == self._offset + 24
         if self.raw:

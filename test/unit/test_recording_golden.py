@@ -172,3 +172,36 @@ def test_same_bag_with_zstd_chunks(tmp_path):
     assert (offset, meta) == _metadata(b.path)
     assert _files(a.path)['bag.mcap'][:offset] == \
         _files(b.path)['bag.mcap'][:offset]
+
+
+def test_same_bag_with_frame_prefix_namespace_and_other_rates(tmp_path):
+    """
+    Other frames (CDR padding), rates and block sizes: the same bag.
+
+    A frame_prefix puts alignment padding into the Imu and indicator
+    messages (which rclpy leaves uninitialised: the encoders zero it, or
+    two runs differ); 20 kHz / 1 kHz and blocks of 777 samples move every
+    stamp and chunk boundary.
+    """
+    from spindle_sim_ros.model import SpindleConfig
+    config = SpindleConfig().replace(**{
+        'accel.rb2_noise_density': 2e-3, 'sensor.daq_rate_hz': 20000.0,
+        'sensor.imu_rate_hz': 1000.0})
+
+    def record(path, fast):
+        rec = BagRecorder(str(path), config, 512, frame_prefix='robot_17/',
+                          namespace='/ns/a', publish_clock=True, fast=fast)
+        with rec:
+            # a fixed achieved real-time factor: diagnostics carry it
+            run_batch(SpindleModel(config), 0.5, block_size=777,
+                      progress=False, keep=False,
+                      sink=lambda b, c, m, rtf: rec.write_block(b, c, m, 3.0))
+        return rec
+
+    a = record(tmp_path / 'a' / 'bag', True)
+    b = record(tmp_path / 'b' / 'bag', False)
+    assert a._packer is not None and a._packer.joint.ok
+    offset, meta = _metadata(a.path)
+    assert (offset, meta) == _metadata(b.path)
+    assert _files(a.path)['bag.mcap'][:offset] == \
+        _files(b.path)['bag.mcap'][:offset]
