@@ -8,7 +8,7 @@
     publish_clock: false
     block_size: 1024
     max_lag: 10.0
-    look_ahead: 0.0
+    look_ahead: 0.1
     status_period: 1.0
     frame_prefix: ''
     hardware_id: 'virtual_spindle'

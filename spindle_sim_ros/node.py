@@ -37,10 +37,12 @@ block is tried again on the next tick.
 
 import sys
 
+import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, \
     ReliabilityPolicy
+from rclpy.serialization import serialize_message
 
 from . import interface, messages, network
 from .commands import CommandInput, RateLimitedLog
@@ -48,8 +50,10 @@ from .fault_labels import current_labels, label_array, label_speed, \
     LabelTracker
 from .indicator_topics import IndicatorEncoder
 from .model import Commands, NumericalError, ParameterError, SpindleModel
+from .native_release import build_batch, compile_release, NativeSchedule
 from .pacing import Pacer, RESYNC, WAIT
-from .private_api import raw_publisher
+from .private_api import raw_publisher, rcl_publish_serialized, \
+    rcl_publisher_pointer
 from .publish_schedule import PublishSchedule
 from .reporting import Reporter
 from .ros_params import ParameterGate, StartupError
@@ -117,11 +121,6 @@ class SpindleSimNode(Node):
         self.pacer = Pacer(rate, self.params.block_size,
                            self.params.real_time_factor, self.params.max_lag,
                            look_ahead=self.params.look_ahead)
-        # with a look-ahead every message leaves at its due time from
-        # this thread's queue (without, blocks are published when computed)
-        self.schedule = PublishSchedule(
-            self.pacer.clock, lambda err: self._failed(
-                f'publishing: {type(err).__name__}: {err}'))
         self.telemetry = Telemetry(
             rate_hz=rate, imu_rate_hz=self.config.sensor.imu_rate_hz,
             gear_teeth=self.config.gear.z1,
@@ -136,13 +135,9 @@ class SpindleSimNode(Node):
         self._reject_log = RateLimitedLog(log.warning)
         self._error_log = RateLimitedLog(log.error)
         self._create_interfaces()
-        if self.params.look_ahead > 0.0:
-            if sys.getswitchinterval() > 0.0005:
-                # the publishing thread gets the GIL within 0.5 ms
-                # (default 5 ms) while a block is computed, so an Imu
-                # sample is not held back by the interpreter
-                sys.setswitchinterval(0.0005)
-            self.schedule.start()
+        # with a look-ahead every message leaves at its due time from a
+        # publishing thread (without, blocks are published when computed)
+        self.schedule = self._make_schedule()
         self._timer = None
         self._start_timer()
         self.reporter = Reporter(self)
@@ -191,6 +186,53 @@ class SpindleSimNode(Node):
             self.create_service(
                 interface.message_class(row.type), row.name,
                 services[row.name], qos_profile=qos(row, int(row.depth)))
+
+    def _make_schedule(self):
+        """Return the publishing schedule; set :attr:`release_path`."""
+        #: 'native' (compiled, no GIL), 'python' (the fallback thread) or
+        #: 'none' (look_ahead 0: each block published when computed)
+        self.release_path = 'none'
+        if self.params.look_ahead <= 0.0:
+            return PublishSchedule(self.pacer.clock)
+        why = None
+        self._pointers = {pub: rcl_publisher_pointer(pub)
+                          for pub in self.pubs.values()}
+        rcl_publish = rcl_publish_serialized()
+        if rcl_publish is None or None in self._pointers.values():
+            why = 'rclpy or librcl lacks the rcl publisher internals'
+        elif not all(enc.raw for enc in self.encoder.imu.values()):
+            why = 'the Imu CDR layout check failed'
+        else:
+            try:
+                release = compile_release(rcl_publish)
+            except Exception as err:  # noqa: B902 - fall back, say why
+                why = f'numba: {type(err).__name__}: {err}'
+        if why is None:
+            self.release_path = 'native'
+            schedule = NativeSchedule(
+                release, lambda text: self._failed(f'publishing: {text}'))
+        else:
+            self.get_logger().warning(
+                f'Imu samples published from a Python thread, not the '
+                f'native release loop ({why}): expect late samples')
+            self.release_path = 'python'
+            schedule = PublishSchedule(self.pacer.clock, self._send_failed)
+            if sys.getswitchinterval() > 0.0005:
+                # the publishing thread gets the GIL within 0.5 ms
+                # (default 5 ms) while a block is computed, so an Imu
+                # sample is not held back by the interpreter
+                sys.setswitchinterval(0.0005)
+        schedule.start()
+        return schedule
+
+    def _send_failed(self, err: Exception) -> None:
+        self._failed(f'publishing: {type(err).__name__}: {err}')
+
+    def published_samples(self) -> int:
+        """Return the DAQ samples whose messages have all been published."""
+        if self.release_path == 'none':
+            return self.state.sample_index
+        return self.schedule.published_index
 
     def _apply_parameters(self, config, params, model) -> None:
         old = self.params
@@ -341,6 +383,29 @@ class SpindleSimNode(Node):
             return
         last = block.start_index + len(block) - 1
         due = self.pacer.due
+        block_msgs = [(self.pubs[t], m) for t, m in
+                      encoded.per_block() + tuple(extra.items())]
+        if self.clock_pub is not None:
+            block_msgs.insert(0, (self.clock_pub, self._clock_type(
+                clock=messages.index_to_time(last, block.rate))))
+        self.telemetry.take_block(block, self.run_state.update(
+            block, self.commands, self.model), self.model.config,
+            self.commands)
+        # the speed at the last sample without its mesh ripple: label
+        # frequencies follow a run-up without lag (fault_labels.label_speed)
+        self._publish_labels(last, label_speed(block['motor_speed']),
+                             block_msgs)
+        # the Imu sample at DAQ index i is due with sample i (at i + 1)
+        imu_due = due(self.encoder.imu_index.astype(np.int64) + 1)
+        if self.release_path == 'native':
+            p = self._pointers
+            self.schedule.push(build_batch(
+                [(p[self.pubs[i.topic]], i.messages) for i in encoded.imu],
+                np.round(imu_due * 1e9).astype(np.int64),
+                [(p[pub], _serialized(m)) for pub, m in block_msgs],
+                round(due(last + 1) * 1e9), self.pacer.late_limit,
+                last + 1))
+            return
         sends = []  # (due time, send), in due order
         calls = []
         for imu in encoded.imu:
@@ -348,22 +413,10 @@ class SpindleSimNode(Node):
             calls.append((publish or self.pubs[imu.topic].publish,
                           imu.messages))
         if calls:
-            # the Imu sample at DAQ index i is due with sample i (at i + 1)
-            for k, index in enumerate(self.encoder.imu_index):
-                sends.append((due(int(index) + 1), _imu_send(calls, k)))
-        block_msgs = [(self.pubs[t], m) for t, m in
-                      encoded.per_block() + tuple(extra.items())]
-        if self.clock_pub is not None:
-            block_msgs.insert(0, (self.clock_pub, self._clock_type(
-                clock=messages.index_to_time(last, block.rate))))
-        self.telemetry.take_block(block, self.run_state.update(
-            block, self.commands, self.model))
-        # the speed at the last sample without its mesh ripple: label
-        # frequencies follow a run-up without lag (fault_labels.label_speed)
-        self._publish_labels(last, label_speed(block['motor_speed']),
-                             block_msgs)
+            for k, at in enumerate(imu_due):
+                sends.append((float(at), _imu_send(calls, k)))
         sends.append((due(last + 1), _block_send(block_msgs)))
-        self.schedule.push(sends, self.pacer.late_limit)
+        self.schedule.push(sends, self.pacer.late_limit, last + 1)
 
     def _publish_now(self, block, encoded: messages.EncodedBlock,
                      extra) -> None:
@@ -399,6 +452,11 @@ class SpindleSimNode(Node):
                 self.fault_pub.publish(msg)
             else:
                 queue.append((self.fault_pub, msg))
+
+
+def _serialized(msg) -> bytes:
+    """Return a message as CDR bytes (some are serialized already)."""
+    return msg if isinstance(msg, bytes) else serialize_message(msg)
 
 
 def _imu_send(calls, k: int):

@@ -61,15 +61,15 @@ class NodeParams:
         'truth message marks its first sample (field resync)', 0.1, 3600.0,
         runtime=True)
     look_ahead: float = spec(
-        0.0, 's', 'how far ahead of the wall clock the model computes, '
-        'e.g. 0.1; each message is then published at its due time by a '
+        0.1, 's', 'how far ahead of the wall clock the model computes; '
+        'each message is published at its due time by a compiled '
         'publishing thread (each Imu sample at its own, each block topic '
-        'at its last sample), so a stall of the computation up to this '
-        'long costs no late publication; commands and parameter changes '
-        'take effect at most look_ahead + one block after they arrive. '
-        '0 (the default): each block is computed when due and all its '
-        'messages are published at once (64 Imu messages per sensor)',
-        0.0, 1.0)
+        'at its last sample; after a stall at most 1.5 x the nominal '
+        'rate), so a stall of the computation up to this long costs no '
+        'late publication; commands and parameter changes take effect at '
+        'most look_ahead + one block after they arrive. 0: each block is '
+        'computed when due and all its messages are published at once '
+        '(64 Imu messages per sensor)', 0.0, 1.0)
     status_period: float = spec(
         1.0, 's', 'period of the INFO status line (motor and spindle rpm, '
         'mesh frequency, achieved real-time factor); 0 turns it off', 0.0,

@@ -26,6 +26,10 @@ or rosbags silently drops a fast path:
 - :func:`raw_publisher`: ``Publisher._Publisher__publisher.publish_raw``
   (rclpy's C handle), publishing serialized Imu messages without the
   Python wrapper (about half the cost per message);
+- :func:`rcl_publisher_pointer` and :func:`rcl_publish_serialized`: the
+  ``rcl_publisher_t *`` behind an rclpy publisher (``handle.pointer``) and
+  librcl's ``rcl_publish_serialized_message`` through ctypes, so compiled
+  code publishes without the GIL (:mod:`.native_release`);
 - :class:`BulkMcap`: rosbags' MCAP writer internals, writing a block's
   Imu messages as one numpy array;
 - :func:`libyaml_dumps`: rosbags' module-level ``YAML`` (ruamel, pure
@@ -36,6 +40,7 @@ or rosbags silently drops a fast path:
 
 from collections import defaultdict
 from contextlib import contextmanager
+import ctypes
 from io import BytesIO
 import struct
 import threading
@@ -66,6 +71,44 @@ def raw_publisher(publisher) -> Optional[Callable[[bytes], None]]:
     handle = getattr(publisher, '_Publisher__publisher', None)
     publish = getattr(handle, 'publish_raw', None)
     return publish if callable(publish) else None
+
+
+def rcl_publisher_pointer(publisher) -> Optional[int]:
+    """
+    Return the address of the ``rcl_publisher_t`` of an rclpy publisher.
+
+    None when rclpy's handle no longer exposes it (``handle.pointer``);
+    the node then publishes from Python.
+    """
+    handle = getattr(publisher, 'handle', None)
+    pointer = getattr(handle, 'pointer', None)
+    return pointer if isinstance(pointer, int) and pointer else None
+
+
+def rcl_publish_serialized():
+    """
+    Return librcl's ``rcl_publish_serialized_message`` (ctypes), or None.
+
+    librcl is the one rclpy's extension loaded (found in this process's
+    memory map, so the same copy and the same rcl state); None when it is
+    not mapped (rclpy not imported) or lacks the function.
+    """
+    try:
+        with open('/proc/self/maps') as maps:
+            paths = {line.split()[-1] for line in maps
+                     if line.rstrip().endswith('/librcl.so')}
+    except OSError:
+        return None
+    for path in sorted(paths):
+        try:
+            f = ctypes.CDLL(path).rcl_publish_serialized_message
+        except (OSError, AttributeError):
+            continue
+        f.restype = ctypes.c_int
+        # publisher, rcl_serialized_message_t *, rmw_publisher_allocation_t *
+        f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+        return f
+    return None
 
 
 def imu_stamp(payload: bytes) -> int:

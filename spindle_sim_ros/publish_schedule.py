@@ -60,6 +60,9 @@ class PublishSchedule:
         than their limit after their due time: the late publications.
     max_lateness : float
         Worst lateness of a send since :meth:`take_max_lateness`, s.
+    published_index : int
+        DAQ samples published: the ``end_index`` of the last block whose
+        last send was called.
 
     """
 
@@ -69,6 +72,7 @@ class PublishSchedule:
         self.on_error = on_error
         self.late = 0
         self.max_lateness = 0.0
+        self.published_index = 0
         self._queue = collections.deque()
         self._tail = float('-inf')
         self._lock = threading.Lock()
@@ -86,12 +90,14 @@ class PublishSchedule:
         return len(self._queue)
 
     def push(self, sends: Iterable[Tuple[float, Callable[[], None]]],
-             late_limit: float = float('inf')) -> None:
+             late_limit: float = float('inf'),
+             end_index: int = None) -> None:
         """
         Queue ``(due, send)`` pairs, in due order.
 
         The last send (a block's end) is counted in :attr:`late` when it
-        is called more than ``late_limit`` s after its due time.
+        is called more than ``late_limit`` s after its due time; once it
+        is called, :attr:`published_index` is ``end_index`` (if given).
 
         A due time earlier than one already queued is moved to it: sends
         leave in the order they were computed (after a change of pace the
@@ -101,10 +107,10 @@ class PublishSchedule:
             tail = self._tail
             for due, send in sends:
                 tail = max(tail, due)
-                self._queue.append((tail, send, None))
+                self._queue.append((tail, send, None, None))
             if self._queue:
-                due, send, _ = self._queue[-1]
-                self._queue[-1] = (due, send, late_limit)
+                due, send, _, _ = self._queue[-1]
+                self._queue[-1] = (due, send, late_limit, end_index)
             self._tail = tail
         self._wake.set()
 
@@ -124,7 +130,7 @@ class PublishSchedule:
             due = q[0][0]
             if due > now + GROUP:
                 return due - now - GROUP
-            _, send, limit = q.popleft()
+            _, send, limit, end_index = q.popleft()
             lateness = now - due
             if lateness > self.max_lateness:
                 self.max_lateness = lateness
@@ -138,6 +144,8 @@ class PublishSchedule:
                         self.on_error(err)
                     except Exception:  # noqa: B902 - e.g. after shutdown
                         pass
+            if end_index is not None:
+                self.published_index = end_index
             now = self.clock()
         return IDLE
 

@@ -98,7 +98,8 @@ class Reporter:
         """Publish one diagnostics status (the 1 Hz timer)."""
         n, t, p = self.node, self.node.telemetry, self.node.pacer
         t.commands = n.commands
-        t.samples = n.state.sample_index
+        # published, not computed (a look-ahead computes ahead)
+        t.samples = n.published_samples()
         t.achieved_real_time_factor = self._achieved(self._window)
         self._window = self._mark()
         # overruns: blocks computed late, or published late (look-ahead)

@@ -159,3 +159,55 @@ def test_a_command_shows_within_the_look_ahead_and_one_block(start_sim,
     bound = LOOK_AHEAD + BLOCK_S + 0.02
     sim.stop()  # SIGINT: its participant leaves (a kill lingers in DDS)
     assert max(delays) <= bound, (delays, bound)
+
+
+def test_defaults_publish_natively_and_count_published_samples():
+    # in-process: the node's own release path and its diagnostics
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from sensor_msgs.msg import PointCloud2
+    from spindle_sim_ros.node import SpindleSimNode
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = SpindleSimNode(context=context, parameter_overrides=[
+        Parameter('status_period', value=0.0)])
+    probe = rclpy.create_node('release_probe', context=context)
+    received = [0]  # DAQ samples of the vibration blocks received
+    pairs = []  # (diagnostics samples, vibration samples received then)
+
+    def on_vibration(msg):
+        start = round((msg.header.stamp.sec + msg.header.stamp.nanosec
+                       * 1e-9) * RATE)
+        received[0] = max(received[0], start + msg.width)
+
+    def on_diagnostics(msg):
+        values = {kv.key: kv.value for kv in msg.status[0].values}
+        pairs.append((int(values['samples']), received[0]))
+    probe.create_subscription(PointCloud2, 'vibration', on_vibration, 50)
+    probe.create_subscription(DiagnosticArray, 'diagnostics',
+                              on_diagnostics, 10)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    executor.add_node(probe)
+    try:
+        end = time.monotonic() + 60.0
+        while time.monotonic() < end and len(pairs) < 4:
+            executor.spin_once(timeout_sec=0.01)
+        path = node.release_path
+    finally:
+        executor.shutdown()
+        probe.destroy_node()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    # the default look-ahead publishes from the compiled loop, not the
+    # Python fallback (which would lose samples under load)
+    assert NODE.look_ahead > 0 and path == 'native'
+    # diagnostics count published samples: at most the block in flight
+    # beyond what the subscriber already has (computed samples run
+    # look_ahead = 0.1 s, 2560 samples, or more ahead: that failed)
+    assert len(pairs) >= 3, pairs
+    for samples, got in pairs[1:]:
+        assert got - NODE.block_size <= samples <= got + NODE.block_size, \
+            pairs

@@ -78,6 +78,47 @@ def test_raw_publish_reaches_a_subscriber():
         rclpy.shutdown(context=context)
 
 
+def test_compiled_release_publishes_through_librcl():
+    # the node's native path (native_release): if rclpy's handle.pointer
+    # or librcl's rcl_publish_serialized_message went away, the node
+    # would silently fall back to the Python publishing thread
+    import time
+    import numpy as np
+    from rclpy.serialization import serialize_message
+    from spindle_sim_ros.native_release import build_batch, \
+        compile_release, NativeSchedule
+    context = _context()
+    try:
+        node = rclpy.create_node('rcl_probe', context=context)
+        pub = node.create_publisher(String, 'rcl_probe_topic', 10)
+        pointer = private_api.rcl_publisher_pointer(pub)
+        assert pointer is not None, 'rclpy publisher has no handle.pointer'
+        rcl_publish = private_api.rcl_publish_serialized()
+        assert rcl_publish is not None, 'librcl not found in the maps'
+        sched = NativeSchedule(compile_release(rcl_publish))
+        got = []
+        node.create_subscription(String, 'rcl_probe_topic', got.append, 10)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        end = time.monotonic() + 10.0
+        while not pub.get_subscription_count() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        payloads = [serialize_message(String(data=f'rcl {k}'))
+                    for k in range(3)]
+        due = time.monotonic_ns() + np.array([0, 10 ** 6], np.int64)
+        sched.run(build_batch([(pointer, payloads[:2])], due,
+                              [(pointer, payloads[2])], int(due[-1]), 1.0,
+                              1))
+        while len(got) < 3 and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        assert [m.data for m in got] == ['rcl 0', 'rcl 1', 'rcl 2']
+        assert sched.published_index == 1 and sched.rows == 3
+        executor.shutdown()
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+
+
 def test_bulk_mcap_attaches_to_rosbags_writer(tmp_path):
     from spindle_sim_ros.recording import BagRecorder
     with BagRecorder(str(tmp_path / 'bag'), SpindleConfig()) as rec:

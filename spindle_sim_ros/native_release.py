@@ -1,0 +1,309 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The node's publisher thread: serialized messages released without the GIL.
+
+The node (with a look-ahead) serializes each computed block into one
+:class:`Batch`: one byte buffer, an ``rcutils_uint8_array_t`` per message
+pointing into it, and the rows of :mod:`.release` (due time, ``rcl``
+publisher, message). :class:`NativeSchedule`'s thread takes the batches in
+order and runs :func:`compile_release`'s loop on each: numba-compiled with
+``nogil=True`` over libc's ``clock_nanosleep(CLOCK_MONOTONIC,
+TIMER_ABSTIME)`` and librcl's ``rcl_publish_serialized_message`` (called
+through ctypes: :func:`~.private_api.rcl_publish_serialized`), so neither
+the sleep nor the publish needs the interpreter. The Python part runs once
+per block (pick a batch, count its lateness), not once per sample.
+
+Thread safety: ``rcl_publish`` from another thread than the executor's is
+safe in rmw_fastrtps (its publisher has its own mutex). The publishers
+outlive the thread: :meth:`NativeSchedule.stop` returns before the node
+destroys them, and a batch's buffers stay referenced until it is done.
+"""
+
+import ctypes
+from dataclasses import dataclass
+import queue
+import threading
+from typing import Callable, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .release import CATCH_UP, ERRORS, make_release
+
+__all__ = ['Batch', 'CATCH_UP', 'NativeSchedule', 'build_batch',
+           'compile_release']
+
+#: <time.h> on Linux
+CLOCK_MONOTONIC, TIMER_ABSTIME = 1, 1
+#: uint64 words of an rcutils_uint8_array_t: buffer, length, capacity and
+#: the allocator's five pointers (unused by a publish)
+STRUCT_WORDS = 8
+
+
+def compile_release(rcl_publish) -> Callable:
+    """
+    Return the release loop compiled by numba over libc and ``rcl_publish``.
+
+    Parameters
+    ----------
+    rcl_publish : ctypes function
+        ``rcl_publish_serialized_message(pub, msg, allocation)``.
+
+    Returns
+    -------
+    callable
+        :func:`.release.make_release`'s ``release`` (``ctx``: int64 array
+        of 4, scratch for two ``timespec``), releasing the GIL.
+
+    Raises
+    ------
+    Exception
+        When numba cannot compile it (the caller falls back).
+
+    """
+    import numba
+    libc = ctypes.CDLL(None)
+    gettime = libc.clock_gettime
+    gettime.argtypes = [ctypes.c_int, ctypes.c_void_p]
+    gettime.restype = ctypes.c_int
+    nanosleep = libc.clock_nanosleep
+    nanosleep.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_void_p,
+                          ctypes.c_void_p]
+    nanosleep.restype = ctypes.c_int
+
+    @numba.njit(nogil=True)
+    def now(ctx):
+        gettime(CLOCK_MONOTONIC, ctx.ctypes.data)
+        return ctx[0] * 1_000_000_000 + ctx[1]
+
+    @numba.njit(nogil=True)
+    def sleep_until(ctx, t):
+        ctx[2] = t // 1_000_000_000
+        ctx[3] = t % 1_000_000_000
+        # EINTR (a signal) returns early: the loop reads the clock again
+        nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, ctx.ctypes.data + 16, 0)
+
+    @numba.njit(nogil=True)
+    def publish(ctx, pub, msg):
+        return rcl_publish(pub, msg, 0)
+
+    release = numba.njit(nogil=True)(make_release(now, sleep_until, publish))
+    # compile now (about a second), not at the first block
+    rows = np.zeros((0, 3), np.int64)
+    release(rows, np.zeros(0, np.int64), np.zeros(4, np.int64),
+            np.zeros(1, np.int64), np.zeros(4, np.int64))
+    return release
+
+
+@dataclass
+class Batch:
+    """
+    One block's messages, serialized, with their rows.
+
+    Attributes
+    ----------
+    rows : ndarray of int64, shape (n, 3)
+        ``(due_ns, publisher, message struct)`` in due order.
+    ends : ndarray of int
+        Row indices counted as late publications (the block's end).
+    late_limit : float
+        Lateness of an end row beyond which it is late, s.
+    end_index : int
+        DAQ samples published once the batch is done.
+    keep : tuple
+        Buffers the rows point into (referenced until the batch is done).
+
+    """
+
+    rows: np.ndarray
+    ends: np.ndarray
+    late_limit: float
+    end_index: int
+    keep: tuple
+
+
+def build_batch(imu: Sequence[Tuple[int, Sequence[bytes]]],
+                imu_due_ns: np.ndarray,
+                block: Sequence[Tuple[int, bytes]], block_due_ns: int,
+                late_limit: float, end_index: int) -> Batch:
+    """
+    Return the batch of one block.
+
+    Parameters
+    ----------
+    imu : sequence of (publisher, messages)
+        Per sensor: its ``rcl_publisher_t *`` and one serialized message
+        per Imu sample (all sensors the same count, each of one length).
+    imu_due_ns : ndarray of int64
+        Due time of each Imu sample, ns; the sensors' k-th messages leave
+        together.
+    block : sequence of (publisher, payload)
+        The per-block messages (the block's last row is the one counted
+        late).
+    block_due_ns : int
+        Due time of the per-block messages, ns.
+    late_limit, end_index
+        See :class:`Batch`.
+
+    """
+    parts, lengths, pubs = [], [], []
+    m = len(imu_due_ns)
+    for pub, msgs in imu:
+        parts.append(b''.join(msgs))
+        lengths.append(np.fromiter(map(len, msgs), np.int64, m))
+        pubs.append(np.full(m, pub, np.int64))
+    for pub, payload in block:
+        parts.append(payload)
+        lengths.append(np.array([len(payload)], np.int64))
+        pubs.append(np.array([pub], np.int64))
+    buffer = np.frombuffer(b''.join(parts), np.uint8)
+    length = np.concatenate(lengths)
+    offset = np.cumsum(length) - length
+    # rows in due order: the sensors' k-th samples side by side, then the
+    # block's topics (buffer order is sensor-major: permute)
+    s = len(imu)
+    order = np.arange(s * m).reshape(s, m).T.ravel()
+    order = np.concatenate([order, np.arange(s * m, len(length))])
+    structs = np.zeros((len(length), STRUCT_WORDS), np.uint64)
+    structs[:, 0] = buffer.ctypes.data + offset
+    structs[:, 1] = structs[:, 2] = length
+    rows = np.empty((len(length), 3), np.int64)
+    rows[:, 0] = np.concatenate([np.repeat(imu_due_ns, s),
+                                 np.full(len(block), block_due_ns)])
+    rows[:, 1] = np.concatenate(pubs)[order]
+    rows[:, 2] = (structs.ctypes.data
+                  + STRUCT_WORDS * 8 * order).astype(np.int64)
+    return Batch(rows, np.array([len(rows) - 1]), late_limit, end_index,
+                 (buffer, structs))
+
+
+def _fine_timer_slack() -> None:
+    """Ask for 1 us timer slack in this thread (Linux default: 50 us)."""
+    try:
+        # PR_SET_TIMERSLACK: the kernel may delay a sleep's end by this
+        ctypes.CDLL(None).prctl(29, 1000, 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
+class NativeSchedule:
+    """
+    A thread publishing queued batches with a compiled release loop.
+
+    The interface of :class:`~.publish_schedule.PublishSchedule` the node
+    and its reporter use (``tail``, ``late``, ``take_max_lateness``,
+    ``published_index``, ``start``, ``stop``), with :meth:`push` taking a
+    :class:`Batch`.
+
+    Parameters
+    ----------
+    release : callable
+        The loop (:func:`compile_release`, or the Python twin in tests).
+    on_error : callable, optional
+        Called with a one-line text when publishes failed.
+
+    """
+
+    def __init__(self, release: Callable,
+                 on_error: Optional[Callable[[str], None]] = None):
+        self._release = release
+        self.on_error = on_error
+        self.late = 0
+        self.max_lateness = 0.0
+        #: DAQ samples whose messages have all been published
+        self.published_index = 0
+        #: rows published and their lateness statistics, for benches
+        self.rows = 0
+        self.rows_within_1ms = 0
+        self._tail_ns = None
+        self._carry = np.zeros(4, np.int64)
+        self._stop = np.zeros(1, np.int64)
+        self._ctx = np.zeros(4, np.int64)
+        self._queue = queue.SimpleQueue()
+        self._thread = None
+
+    @property
+    def tail(self) -> float:
+        """Due time of the last row queued, s (-inf if none yet)."""
+        return float('-inf') if self._tail_ns is None else self._tail_ns / 1e9
+
+    def push(self, batch: Batch) -> None:
+        """
+        Queue a batch.
+
+        A due time earlier than one already queued is moved to it: rows
+        leave in the order they were computed (after a change of pace the
+        new schedule may start before the old one's queued end).
+        """
+        due = batch.rows[:, 0]
+        if self._tail_ns is not None:
+            np.maximum(due, self._tail_ns, out=due)
+        np.maximum.accumulate(due, out=due)
+        if len(due):
+            self._tail_ns = int(due[-1])
+        self._queue.put(batch)
+
+    def take_max_lateness(self) -> float:
+        """Return the worst lateness since the last call, s; reset it."""
+        worst, self.max_lateness = self.max_lateness, 0.0
+        return worst
+
+    def start(self) -> None:
+        """Start the publishing thread."""
+        self._thread = threading.Thread(target=self._loop, daemon=True,
+                                        name='native_release')
+        self._thread.start()
+
+    def stop(self, timeout: float = 1.0) -> None:
+        """Stop the thread within a few ms (queued rows are dropped)."""
+        self._stop[0] = 1
+        self._queue.put(None)
+        if self._thread is not None:
+            self._thread.join(timeout)
+            self._thread = None
+
+    def run(self, batch: Batch) -> int:
+        """Publish one batch now (the thread's step); rows published."""
+        lateness = np.zeros(len(batch.rows), np.int64)
+        errors = int(self._carry[ERRORS])
+        done = self._release(batch.rows, lateness, self._carry, self._stop,
+                             self._ctx)
+        if done:
+            worst = lateness[:done].max() / 1e9
+            self.max_lateness = max(self.max_lateness, worst)
+            self.rows += done
+            self.rows_within_1ms += int(np.count_nonzero(
+                lateness[:done] <= 1_000_000))
+        ends = batch.ends[batch.ends < done]
+        self.late += int(np.count_nonzero(
+            lateness[ends] > batch.late_limit * 1e9))
+        if done == len(batch.rows):
+            self.published_index = batch.end_index
+        failed = int(self._carry[ERRORS]) - errors
+        if failed and self.on_error is not None:
+            self.on_error(f'{failed} of {done} rcl publishes failed')
+        return done
+
+    def _loop(self) -> None:
+        _fine_timer_slack()
+        while not self._stop[0]:
+            batch = self._queue.get()
+            if batch is None:
+                return
+            try:
+                self.run(batch)
+            except Exception as err:  # noqa: B902 - the stream goes on
+                if self.on_error is not None:
+                    self.on_error(f'{type(err).__name__}: {err}')
