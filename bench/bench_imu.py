@@ -116,6 +116,16 @@ def measure(env, source, depth, warmup, window):
     for s in SENSORS:
         sub.create_subscription(Imu, f'accel/{s}', callback(s), qos,
                                 raw=True)
+    from diagnostic_msgs.msg import DiagnosticArray
+    diag = []  # (samples, late_messages_1ms, overruns) while recording
+
+    def on_diag(msg):
+        if recording[0]:
+            v = {kv.key: kv.value for kv in msg.status[0].values}
+            diag.append((int(v['samples']),
+                         int(v.get('late_messages_1ms', 0)),
+                         int(v['overruns'])))
+    sub.create_subscription(DiagnosticArray, 'diagnostics', on_diag, 10)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(sub)
     try:
@@ -131,7 +141,24 @@ def measure(env, source, depth, warmup, window):
         sub.destroy_node()
         rclpy.shutdown(context=context)
         bench_node.stop([node_proc])
-    return {s: analyse(*data[s]) for s in SENSORS}
+    out = {s: analyse(*data[s]) for s in SENSORS}
+    if len(diag) >= 2:
+        (s0, l0, o0), (s1, l1, o1) = diag[0], diag[-1]
+        # the node's own view: its messages (2 sensors' Imu) published
+        # more than 1 ms late, and late blocks, between two diagnostics
+        imu = 2 * (s1 - s0) * IMU_RATE / _daq_rate()
+        out['node'] = {'imu_messages': round(imu),
+                       'late_messages_1ms': l1 - l0,
+                       'published_within_1ms': round(1 - (l1 - l0) / imu, 4)
+                       if imu else None,
+                       'late_blocks': o1 - o0}
+    return out
+
+
+def _daq_rate():
+    """Return the default DAQ rate, Hz."""
+    from spindle_sim_ros.model import SpindleConfig
+    return SpindleConfig().sensor.daq_rate_hz
 
 
 def main(argv=None):
@@ -149,10 +176,11 @@ def main(argv=None):
     args = parser.parse_args(argv)
     env = ros_environment()
     pin_this_process(env)
+    streams = measure(env, os.path.abspath(args.source), args.depth,
+                      args.warmup, args.window)
     result = {'source': os.path.abspath(args.source), 'depth': args.depth,
-              'window_s': args.window,
-              'streams': measure(env, os.path.abspath(args.source),
-                                 args.depth, args.warmup, args.window),
+              'window_s': args.window, 'node': streams.pop('node', None),
+              'streams': streams,
               'load_average_1min': round(os.getloadavg()[0], 2),
               'cpu_count': os.cpu_count()}
     if args.json:
@@ -170,6 +198,11 @@ def main(argv=None):
               f"{lat['p50']} / p99 {lat['p99']} / max {lat['max']} ms, "
               f"{r['within_1ms']:.1%} within 1 ms, largest burst "
               f"{r['largest_burst']} in 1 ms")
+    node = result['node']
+    if node:
+        print(f"  node: {node['late_messages_1ms']} of {node['imu_messages']}"
+              ' Imu messages published more than 1 ms late, '
+              f"{node['late_blocks']} late blocks")
     return 0
 
 

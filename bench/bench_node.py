@@ -33,6 +33,21 @@ Usage::
     python bench/bench_node.py          # table
     python bench/bench_node.py --json   # JSON
 
+Issue 14's runs, one at a time (``--duration`` s measured after a warm-up;
+each prints the load average with its figures):
+
+    python bench/bench_node.py --cpu --duration 60        # CPU at defaults
+    python bench/bench_node.py --soak 1 --duration 600    # 10 min defaults
+    python bench/bench_node.py --soak 10 --busy --duration 300
+    python bench/bench_node.py --fleet 8 --duration 60
+
+``--soak F``: one node at ``real_time_factor`` F, late publications
+(diagnostics ``overruns``: blocks whose last message left later than the
+overrun limit) over the window; ``--busy`` adds a process spinning on the
+CPU. ``--fleet N``: N namespaced nodes at real time, each with a
+``bench/stream_count.py`` subscriber taking vibration and both Imu streams
+(sensor-data QoS): samples lost per stream, late publications per node.
+
 DDS stays on loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) in a
 domain of its own (``ROS_DOMAIN_ID``, default derived from the pid).
 """
@@ -41,6 +56,7 @@ import argparse
 import json
 import os
 import signal
+import subprocess
 import sys
 import time
 
@@ -120,9 +136,9 @@ def measure(env, namespaces, params, warmup, window):
         stop(procs)
 
 
-def bench_cpu(env, warmup=3.0, window=5.0):
+def bench_cpu(env, warmup=3.0, window=5.0, params=()):
     """Return the CPU use of one real-time node, fraction of one core."""
-    node = start_node(env)
+    node = start_node(env, '', *params)
     # a subscriber process taking every data stream, as a logger would
     sink = NodeProcess(env=env, module='spindle_sim_ros.harness.sink')
     try:
@@ -195,13 +211,96 @@ def bench_many(env, counts=(4, 6, 8)):
     return clean, kept, rows
 
 
+def busy_process():
+    """Start a process that spins on a CPU (a competing busy job)."""
+    return subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+
+
+def bench_soak(env, factor, duration, busy=False, warmup=5.0, params=()):
+    """Return the figures of one node at ``factor`` over ``duration`` s."""
+    hog = busy_process() if busy else None
+    try:
+        res = measure(env, [''], [f'real_time_factor:={float(factor)}',
+                                  *params], warmup=warmup, window=duration)
+    finally:
+        if hog is not None:
+            hog.kill()
+            hog.wait()
+    if res is None:
+        return None
+    achieved, late, blocks = res['']
+    return {'real_time_factor': factor, 'busy_process': busy,
+            'seconds': duration, 'achieved': round(achieved, 3),
+            'late_publications': late, 'blocks': blocks,
+            'cpu_steal': round(measure.steal, 4),
+            'load_average_1min': round(os.getloadavg()[0], 2)}
+
+
+def bench_fleet(env, n, duration, warmup=6.0, params=()):
+    """N nodes at real time, each with a counting subscriber process."""
+    names = [f'/bench_spindle{k}' for k in range(n)]
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                          'stream_count.py')
+    counters = [subprocess.Popen(
+        [sys.executable, script, ns, str(warmup + 2.0), str(duration)],
+        env=env, stdout=subprocess.PIPE, text=True) for ns in names]
+    try:
+        res = measure(env, names, list(params), warmup=warmup,
+                      window=duration)
+        counts = [json.loads(c.communicate(timeout=60)[0] or '{}')
+                  for c in counters]
+    finally:
+        for c in counters:
+            if c.poll() is None:
+                c.kill()
+    if res is None:
+        return None
+    lost = {k: sum(c[k]['lost'] or 0 for c in counts if k in c)
+            for k in ('vibration', 'accel/rb1', 'accel/rb2')}
+    received = sum(c[k]['received'] for c in counts for k in c if k != 'ns')
+    return {'nodes': n, 'seconds': duration,
+            'worst_achieved_rtf': round(min(r[0] for r in res.values()), 3),
+            'late_publications': sum(r[1] for r in res.values()),
+            'blocks': sum(r[2] for r in res.values()),
+            'samples_lost': lost, 'messages_received': received,
+            'per_node': counts, 'cpu_steal': round(measure.steal, 4),
+            'load_average_1min': round(os.getloadavg()[0], 2)}
+
+
 def main(argv=None):
     """Run the benchmarks and print a table (or JSON)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--json', action='store_true', help='print JSON')
+    parser.add_argument('--cpu', action='store_true',
+                        help='only the CPU at defaults, over --duration')
+    parser.add_argument('--soak', type=float, metavar='F',
+                        help='only one node at real_time_factor F')
+    parser.add_argument('--busy', action='store_true',
+                        help='with --soak: a competing busy process')
+    parser.add_argument('--fleet', type=int, metavar='N',
+                        help='only N nodes, each with a subscriber')
+    parser.add_argument('--duration', type=float, default=60.0,
+                        help='s measured by --cpu, --soak, --fleet')
+    parser.add_argument('--set', action='append', default=[],
+                        metavar='NAME:=VALUE',
+                        help='node parameter for --cpu, --soak, --fleet')
     args = parser.parse_args(argv)
     env = ros_environment()
     pin_this_process(env)
+    one = None
+    if args.cpu:
+        one = {'cpu_fraction_of_one_core_at_defaults': round(
+            bench_cpu(env, 5.0, args.duration, args.set), 4),
+            'seconds': args.duration, 'parameters': args.set,
+            'load_average_1min': round(os.getloadavg()[0], 2)}
+    elif args.soak is not None:
+        one = bench_soak(env, args.soak, args.duration, args.busy,
+                         params=args.set)
+    elif args.fleet is not None:
+        one = bench_fleet(env, args.fleet, args.duration, params=args.set)
+    if args.cpu or args.soak is not None or args.fleet is not None:
+        print(json.dumps(one, indent=None if not args.json else 2))
+        return 0 if one is not None else 1
     cpu = bench_cpu(env)
     rtf_clean, rtf_kept, rtf_rows = bench_rtf(env)
     many_clean, many_kept, many_rows = bench_many(env)

@@ -9,6 +9,7 @@
     block_size: 1024
     max_lag: 10.0
     look_ahead: 0.1
+    release_priority: 10
     status_period: 1.0
     frame_prefix: ''
     hardware_id: 'virtual_spindle'

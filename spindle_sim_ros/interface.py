@@ -215,7 +215,8 @@ TOPIC_TYPES: Dict[str, str] = {t.name: t.type for t in TOPICS}
 DIAGNOSTIC_KEYS: Tuple[Tuple[str, str], ...] = (
     ('state', 'run state: stopped, run-up, steady or coast-down'),
     ('sim_time_s', 'simulated time at the end of the last block, s'),
-    ('samples', 'DAQ samples simulated since the start'),
+    ('samples', 'DAQ samples published since the start (with a '
+     'look_ahead the model has computed further)'),
     ('blocks', 'blocks published since the start'),
     ('motor_on', 'whether the motor is energised (true/false)'),
     ('motor_speed_rpm', 'motor speed at the last sample, rpm'),
@@ -224,10 +225,13 @@ DIAGNOSTIC_KEYS: Tuple[Tuple[str, str], ...] = (
     ('real_time_factor', 'requested real-time factor (parameter)'),
     ('achieved_real_time_factor',
      'simulated seconds per wall second over the last period'),
-    ('overruns', 'blocks computed later than their tick allows, since the '
-     'start'),
+    ('overruns', 'late blocks since the start: with a look_ahead, blocks '
+     'whose last message was published later than the overrun limit; '
+     'without, blocks computed later than their tick allows'),
     ('max_lateness_ms', 'largest lateness of a block in the last period, '
      'ms'),
+    ('late_messages_1ms', 'messages published more than 1 ms after their '
+     'due time, since the start (with a look_ahead; 0 without)'),
     ('rejected_commands', 'refused cmd/cutting and cmd/load_torque '
      'messages, since the start'),
     ('lag_s', 'how far the simulation is behind its wall-clock schedule, s'),

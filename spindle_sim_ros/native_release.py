@@ -34,6 +34,7 @@ destroys them, and a batch's buffers stay referenced until it is done.
 
 import ctypes
 from dataclasses import dataclass
+import os
 import queue
 import threading
 from typing import Callable, Optional, Sequence, Tuple
@@ -213,20 +214,32 @@ class NativeSchedule:
         The loop (:func:`compile_release`, or the Python twin in tests).
     on_error : callable, optional
         Called with a one-line text when publishes failed.
+    priority : int, optional
+        SCHED_FIFO priority of the thread (0: normal scheduling).
+
+    Attributes
+    ----------
+    realtime : bool or None
+        Whether the thread got its real-time priority (None before it
+        started).
 
     """
 
     def __init__(self, release: Callable,
-                 on_error: Optional[Callable[[str], None]] = None):
+                 on_error: Optional[Callable[[str], None]] = None,
+                 priority: int = 0):
         self._release = release
         self.on_error = on_error
+        self.priority = int(priority)
+        self.realtime = None
+        self._started = threading.Event()
         self.late = 0
         self.max_lateness = 0.0
         #: DAQ samples whose messages have all been published
         self.published_index = 0
-        #: rows published and their lateness statistics, for benches
+        #: rows published, and those more than 1 ms after their due time
         self.rows = 0
-        self.rows_within_1ms = 0
+        self.late_messages_1ms = 0
         self._tail_ns = None
         self._carry = np.zeros(4, np.int64)
         self._stop = np.zeros(1, np.int64)
@@ -261,10 +274,11 @@ class NativeSchedule:
         return worst
 
     def start(self) -> None:
-        """Start the publishing thread."""
+        """Start the publishing thread (returns once it runs)."""
         self._thread = threading.Thread(target=self._loop, daemon=True,
                                         name='native_release')
         self._thread.start()
+        self._started.wait(5.0)
 
     def stop(self, timeout: float = 1.0) -> None:
         """Stop the thread within a few ms (queued rows are dropped)."""
@@ -284,8 +298,8 @@ class NativeSchedule:
             worst = lateness[:done].max() / 1e9
             self.max_lateness = max(self.max_lateness, worst)
             self.rows += done
-            self.rows_within_1ms += int(np.count_nonzero(
-                lateness[:done] <= 1_000_000))
+            self.late_messages_1ms += int(np.count_nonzero(
+                lateness[:done] > 1_000_000))
         ends = batch.ends[batch.ends < done]
         self.late += int(np.count_nonzero(
             lateness[ends] > batch.late_limit * 1e9))
@@ -298,6 +312,17 @@ class NativeSchedule:
 
     def _loop(self) -> None:
         _fine_timer_slack()
+        self.realtime = False
+        if self.priority > 0:
+            try:
+                # this thread only (pid 0 = the caller): it sleeps
+                # between samples, so it takes a core only to publish
+                os.sched_setscheduler(0, os.SCHED_FIFO,
+                                      os.sched_param(self.priority))
+                self.realtime = True
+            except (OSError, AttributeError):
+                pass
+        self._started.set()
         while not self._stop[0]:
             batch = self._queue.get()
             if batch is None:

@@ -210,19 +210,24 @@ class SpindleSimNode(Node):
         if why is None:
             self.release_path = 'native'
             schedule = NativeSchedule(
-                release, lambda text: self._failed(f'publishing: {text}'))
+                release, lambda text: self._failed(f'publishing: {text}'),
+                self.params.release_priority)
         else:
             self.get_logger().warning(
                 f'Imu samples published from a Python thread, not the '
                 f'native release loop ({why}): expect late samples')
             self.release_path = 'python'
             schedule = PublishSchedule(self.pacer.clock, self._send_failed)
-            if sys.getswitchinterval() > 0.0005:
-                # the publishing thread gets the GIL within 0.5 ms
-                # (default 5 ms) while a block is computed, so an Imu
-                # sample is not held back by the interpreter
-                sys.setswitchinterval(0.0005)
+        if sys.getswitchinterval() > 0.0005:
+            # the publishing thread gets the GIL within 0.5 ms (default
+            # 5 ms) while a block is computed: the Python fallback at each
+            # send, the compiled one between two blocks (0.6 ms apart)
+            sys.setswitchinterval(0.0005)
         schedule.start()
+        if self.release_path == 'native':
+            how = (f'real-time priority {self.params.release_priority}'
+                   if schedule.realtime else 'normal priority')
+            self.get_logger().info(f'publishing thread: compiled, {how}')
         return schedule
 
     def _send_failed(self, err: Exception) -> None:

@@ -70,6 +70,13 @@ class NodeParams:
         'most look_ahead + one block after they arrive. 0: each block is '
         'computed when due and all its messages are published at once '
         '(64 Imu messages per sensor)', 0.0, 1.0)
+    release_priority: int = spec(
+        10, '', 'real-time (SCHED_FIFO) priority of the publishing thread '
+        'with a look_ahead, 1-99, where the process may set one (root, '
+        'or an rtprio limit in /etc/security/limits.conf); otherwise, or '
+        'with 0, it runs at normal priority and waits for a core like any '
+        'thread on a loaded machine. The thread sleeps between samples '
+        '(about 0.03-0.06 of a core at the defaults)', 0, 99)
     status_period: float = spec(
         1.0, 's', 'period of the INFO status line (motor and spindle rpm, '
         'mesh frequency, achieved real-time factor); 0 turns it off', 0.0,

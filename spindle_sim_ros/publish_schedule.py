@@ -73,6 +73,8 @@ class PublishSchedule:
         self.late = 0
         self.max_lateness = 0.0
         self.published_index = 0
+        #: sends called more than 1 ms after their due time
+        self.late_messages_1ms = 0
         self._queue = collections.deque()
         self._tail = float('-inf')
         self._lock = threading.Lock()
@@ -136,6 +138,8 @@ class PublishSchedule:
                 self.max_lateness = lateness
             if limit is not None and lateness > limit:
                 self.late += 1
+            if lateness > 0.001:
+                self.late_messages_1ms += 1
             try:
                 send()
             except Exception as err:  # noqa: B902 - the stream goes on

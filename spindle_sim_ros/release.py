@@ -50,7 +50,7 @@ No ROS, no numba import here.
 #: largest rate after a stall, as a multiple of the nominal one
 CATCH_UP = 1.5
 #: ns, a row due within this of now leaves without a sleep
-GROUP_NS = 100_000
+GROUP_NS = 700_000
 #: ns, publication later than its release time by more than this is a
 #: stall: the following rows are rate-limited from the publication on
 SLACK_NS = 1_000_000

@@ -108,6 +108,7 @@ class Reporter:
         t.last_resync_lag_s = p.last_resync.lag
         t.max_lateness_s = max(p.take_max_lateness(),
                                n.schedule.take_max_lateness())
+        t.late_messages_1ms = n.schedule.late_messages_1ms
         t.lag_s, t.late_limit = p.lag(n.state.sample_index), p.late_limit
         t.rejected_parameters = n.gate.rejected
         duplicates = self.duplicates()

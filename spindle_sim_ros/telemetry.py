@@ -118,6 +118,7 @@ class Telemetry:
     achieved_real_time_factor: float = 0.0
     overruns: int = 0
     max_lateness_s: float = 0.0
+    late_messages_1ms: int = 0
     late_limit: float = 0.0
     lag_s: float = 0.0
     rejected_commands: int = 0
@@ -193,6 +194,7 @@ class Telemetry:
             'achieved_real_time_factor': self.achieved_real_time_factor,
             'overruns': self.overruns,
             'max_lateness_ms': 1e3 * self.max_lateness_s,
+            'late_messages_1ms': self.late_messages_1ms,
             'rejected_commands': self.rejected_commands,
             'lag_s': self.lag_s,
             'max_lag_s': self.max_lag_s,

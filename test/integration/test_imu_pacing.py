@@ -37,7 +37,7 @@ IMU_RATE = DEFAULTS.sensor.imu_rate_hz
 NODE = NodeParams()
 BLOCK_S = NODE.block_size / RATE  # s of one block at real time
 WINDOW = 10.0  # s recorded per attempt
-LOOK_AHEAD = 0.1  # s, the node's look_ahead in these tests
+LOOK_AHEAD = 0.1  # s, the node's look_ahead in these tests (the default)
 ARGS = ('-p', f'look_ahead:={LOOK_AHEAD}')
 
 
@@ -85,9 +85,9 @@ def test_sensor_data_subscriber_receives_the_imu_samples(start_sim,
     stamps, arrivals = _sensor_data_window(probe, WINDOW)
     fraction, burst = _figures(stamps, arrivals)
     # issue 14's goal is >= 0.99 (bench/bench_imu.py measures it); on the
-    # shared 2-core machine under a load average of 5 this subscriber got
-    # 0.69-0.83, as the publishing thread and the subscriber wait for a
-    # core (doc/pacing.md). Asserted: well above what the block bursts
+    # shared 2-core machine the subscriber (a Python process) waits for a
+    # core under load: 0.90 at load average 5.5 with the native release
+    # loop (doc/pacing.md). Asserted: well above what the block bursts
     # allow, 0.17 here with look_ahead 0 (the 64 messages of a block in
     # one burst: a depth-10 reader keeps about 10 of them)
     sim.stop()  # SIGINT: its participant leaves (a kill lingers in DDS)

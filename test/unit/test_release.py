@@ -188,4 +188,4 @@ def test_the_schedule_counts_late_block_ends_and_published_samples():
     sched.run(batch)
     assert (sched.late, sched.published_index) == (1, 2048)
     assert sched.take_max_lateness() == pytest.approx(0.03)
-    assert sched.rows == 6 and sched.rows_within_1ms == 3
+    assert sched.rows == 6 and sched.late_messages_1ms == 3
