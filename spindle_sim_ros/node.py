@@ -131,6 +131,7 @@ class SpindleSimNode(Node):
         self.run_state = RunState()
         self._labels = LabelTracker()
         self._resync_mark = False  # mark the next truth message
+        self._started = False  # a block has been queued
         log = self.get_logger()
         self._reject_log = RateLimitedLog(log.warning)
         self._error_log = RateLimitedLog(log.error)
@@ -387,6 +388,12 @@ class SpindleSimNode(Node):
             self._publish_now(block, encoded, extra)
             return
         last = block.start_index + len(block) - 1
+        if not self._started:
+            # the pace starts when the first block is ready: its compute
+            # (loading the kernels, ~1 s) is start-up, not a stall to
+            # catch up from at 1.5 x for three times as long
+            self._started = True
+            self.pacer.anchor(block.start_index)
         due = self.pacer.due
         block_msgs = [(self.pubs[t], m) for t, m in
                       encoded.per_block() + tuple(extra.items())]
