@@ -114,7 +114,9 @@ def measure(env, namespaces, params, warmup, window):
     probe = StreamChecker(topics=[f'{ns}/diagnostics' for ns in namespaces],
                           name='bench_probe')
     try:
-        if not probe.spin(30.0, until=lambda: all(
+        # start-up (imports, kernel loads, the release loop's compile)
+        # of several nodes at once takes longer on a loaded machine
+        if not probe.spin(30.0 + 15.0 * len(namespaces), until=lambda: all(
                 _last(probe, ns) for ns in namespaces)):
             return None
         probe.spin(warmup)
@@ -247,7 +249,7 @@ def bench_fleet(env, n, duration, warmup=6.0, params=()):
     try:
         res = measure(env, names, list(params), warmup=warmup,
                       window=duration)
-        counts = [json.loads(c.communicate(timeout=60)[0] or '{}')
+        counts = [json.loads(c.communicate(timeout=200)[0] or '{}')
                   for c in counters]
     finally:
         for c in counters:

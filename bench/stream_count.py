@@ -19,7 +19,8 @@ A subscriber that counts one spindle's vibration and Imu samples.
 Takes ``<ns>/vibration`` (reliable, depth 10) and ``<ns>/accel/rb1``,
 ``<ns>/accel/rb2`` with ``qos_profile_sensor_data`` (best effort, depth
 10, as REP 2003 tells consumers of sensor data to use), ignores the first
-``warmup`` seconds, counts ``window`` seconds and prints one JSON line:
+``warmup`` seconds after the first vibration block, counts ``window``
+seconds and prints one JSON line:
 per topic the messages received and the samples in their stamp range
 (``lost`` = range - received distinct stamps)::
 
@@ -65,11 +66,22 @@ def main(argv=None) -> int:
         node.create_subscription(Imu, f'{ns}/accel/{s}',
                                  taker(f'accel/{s}'),
                                  qos_profile_sensor_data, raw=True)
-    start = time.monotonic()
-    end = start + warmup + window
-    while time.monotonic() < end:
-        counting[0] = time.monotonic() >= start + warmup
+    first = [None]  # arrival of the first message: the node is up
+
+    def mark(_raw):
+        if first[0] is None:
+            first[0] = time.monotonic()
+    node.create_subscription(PointCloud2, f'{ns}/vibration', mark,
+                             QoSProfile(depth=10), raw=True)
+    give_up = time.monotonic() + 180.0
+    while time.monotonic() < give_up:
         rclpy.spin_once(node, timeout_sec=0.01)
+        if first[0] is None:
+            continue
+        now = time.monotonic()
+        counting[0] = now >= first[0] + warmup
+        if now >= first[0] + warmup + window:
+            break
     from spindle_sim_ros.model import SpindleConfig
     from spindle_sim_ros.node_params import NodeParams
     sensor = SpindleConfig().sensor
