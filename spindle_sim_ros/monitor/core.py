@@ -33,9 +33,14 @@ sideband amplitude relative to the mesh lines themselves, on the
 spectrum of the raw readings; a healthy, perfectly periodic mesh has
 (nearly) none, so the score is compared with a fixed multiple of the
 healthy level (``gear_threshold``, calibrated on healthy runs,
-doc/monitor.md). With ``z2 = 2 z1`` the pinion's sidebands coincide
-with the even sidebands of the wheel, so the wheel is named only when
-its odd sidebands (``k`` = 1, 3) are the stronger. A pit is told from
+doc/monitor.md). The wheel turns at ``f1 rb12 / rb21`` (the base radii,
+``model.faults.shaft_frequency``, as the labels), f1 / 2.2 at the
+defaults: its 2nd order lies 0.09 f1 from the pinion's 1st, within one
+window's resolution, so the pinion is named only when the wheel's odd
+orders stay low. A wheel tooth fault is named from the envelope
+spectrum: its impacts, once per wheel revolution, fill it with the whole
+comb of wheel-rate harmonics (``comb_threshold``), which otherwise passes
+for inner race and ball lines. A pit is told from
 a crack by the sidebands around the upper mesh harmonics: its stiffness
 loss is shorter in the mesh cycle, so its spectrum is wider
 (``pit_ratio``).
@@ -62,6 +67,8 @@ SENSORS = ('rb1', 'rb2')
 BEARING_LINES = {'outer': 'bpfo', 'inner': 'bpfi', 'ball': 'bsf'}
 #: harmonics of a candidate's series that can explain another's lines
 EXPLAIN_HARMONICS = 10
+#: shaft harmonics whose median height in the SES is a gear's comb score
+COMB_HARMONICS = 20
 
 
 @dataclass(frozen=True)
@@ -99,9 +106,14 @@ class MonitorParams:
         'shorter in the mesh cycle than a crack: its modulation reaches '
         'higher harmonics), else a crack', 0.0, 100.0)
     odd_ratio: float = spec(
-        0.3, '', "a gear is named when the other gear's sideband score is "
-        'below this share of its own (else: a shaft modulation, no gear '
-        'fault)', 0.0, 1.0)
+        0.3, '', "the pinion is named when the wheel's odd-order sideband "
+        'score is below this share of its own (else: a shaft modulation, '
+        'no gear fault)', 0.0, 1.0)
+    comb_threshold: float = spec(
+        20.0, '', 'median height (over the local median) of the wheel '
+        "shaft's first 20 harmonics in a sensor's squared envelope "
+        'spectrum from which its tooth impacts are taken to fill it: a '
+        'wheel tooth fault, no bearing fault', 1.0, 1e6)
     max_speed_change: float = spec(
         0.04, '', 'largest relative speed change over a window that is '
         'still analysed', 0.0, 1.0)
@@ -252,6 +264,55 @@ def _explained(lines: Sequence[float], series: Sequence[float]) -> bool:
                for fa in lines)
 
 
+def comb_scores(x: np.ndarray, fs: float, motor_hz: float,
+                config: SpindleConfig, params: MonitorParams
+                ) -> Dict[str, float]:
+    """
+    Return each shaft's harmonic comb in a squared envelope spectrum.
+
+    A local tooth fault hits once per revolution of its gear, so its
+    impacts put every harmonic of that gear's shaft rate in the SES; a
+    bearing spall puts lines at its bearing frequencies (which only some
+    shaft harmonics come close to). The comb score is the median, over the
+    first ``COMB_HARMONICS`` harmonics, of the line's height over the SES
+    median within +/- half a shaft order; a line is searched within
+    +/- 1.5 bins only (the wheel turns at f1 rb12 / rb21 = f1 / 2.2 at the
+    defaults, so every 5th pinion harmonic is the 11th wheel harmonic and
+    a 1 % tolerance would let one comb pass for the other).
+
+    Parameters
+    ----------
+    x : ndarray, shape (n, c)
+        The readings of one accelerometer, m/s^2.
+    fs : float
+        Sample rate, Hz.
+    motor_hz : float
+        Motor (pinion) shaft frequency, Hz.
+    config, params
+        The model's radii; the monitor's settings.
+
+    Returns
+    -------
+    dict
+        ``{'pinion' | 'wheel': score}``.
+
+    """
+    freqs, ses = squared_envelope_spectrum(
+        x, fs, (params.band_low_hz, params.band_high_hz))
+    tol = 1.5 * freqs[1]
+    out = {}
+    for gear in ('pinion', 'wheel'):
+        f0 = shaft_frequency(config, gear, 2.0 * math.pi * motor_hz)
+        heights = []
+        for k in range(1, COMB_HARMONICS + 1):
+            sel = (freqs > (k - 0.5) * f0) & (freqs < (k + 0.5) * f0)
+            floor = float(np.median(ses[sel])) if sel.sum() > 4 else 0.0
+            if floor > 0.0:
+                heights.append(_peak(freqs, ses, k * f0, tol) / floor)
+        out[gear] = float(np.median(heights)) if heights else 0.0
+    return out
+
+
 def gear_scores(x: np.ndarray, fs: float, motor_hz: float,
                 config: SpindleConfig, params: MonitorParams
                 ) -> Dict[str, Dict[str, float]]:
@@ -354,26 +415,28 @@ def analyse(readings: Dict[str, np.ndarray], fs: float, motor_hz: float,
     gears = gear_scores(both, fs, motor_hz, config, params)
     pinion, wheel = gears['pinion'], gears['wheel']
     # the pinion's pattern: sidebands at its rate and none at the odd
-    # orders of the wheel's (a bearing fault on a shaft modulates both)
+    # orders of the wheel's (a bearing fault on a shaft modulates both).
+    # The wheel turns at f1 rb12 / rb21 (model.faults.shaft_frequency):
+    # its 2nd order, 2 f1 / 2.2, is 0.09 f1 (about 2 Hz) from the pinion's
+    # 1st, inside the main lobe of a 1 s Hann window, so only its odd
+    # orders (0.45 f1, 1.36 f1) tell the two apart
     if pinion['score'] >= params.gear_threshold and \
             wheel['odd'] < params.odd_ratio * pinion['score']:
-        gear = 'pinion'
-    elif wheel['odd'] >= params.gear_threshold and \
-            pinion['score'] < params.odd_ratio * wheel['odd']:
-        gear = 'wheel'
-    else:
-        gear = None
-    if gear == 'pinion':
-        score = gears[gear]['score']
-        found.append({'kind': _tooth_kind(gears[gear], params),
-                      'location': gear,
-                      'characteristic_frequency_hz':
-                      gears[gear]['frequency_hz'],
-                      'confidence': _confidence(score, params.gear_threshold),
-                      'score': score})
+        found.append(_gear_detection('pinion', gears['pinion'], params))
         # the gear's impacts fill the envelope spectrum with its shaft
         # harmonics; without a separation of the gear signal first (Randall
         # & Antoni 2011, sec. 5) a bearing line under it is not claimed
+        return found
+    # the wheel: its tooth impacts put the whole comb of its shaft rate
+    # into the SES (which passed for inner race and ball lines), and its
+    # sidebands stand above the pinion's. Its odd-order sideband score
+    # alone is no test: a bearing fault on either shaft modulates the mesh
+    # at both rates (outer race RB1: 0.004-0.006)
+    if wheel['score'] > pinion['score'] and any(
+            c['wheel'] >= params.comb_threshold and c['wheel'] > c['pinion']
+            for c in (comb_scores(readings[s], fs, motor_hz, config, params)
+                      for s in SENSORS)):
+        found.append(_gear_detection('wheel', wheel, params))
         return found
     # one bearing fault at a time: the lines of one spall reach both
     # accelerometers and the two bearings' line families come close, so
@@ -405,19 +468,18 @@ def analyse(readings: Dict[str, np.ndarray], fs: float, motor_hz: float,
     if best is not None:
         best = {k: v for k, v in best.items() if k not in ('lines',
                                                            'series')}
-        # a bearing fault modulates the mesh at its shaft's rate too, so
-        # it explains sidebands at the wheel's rate (seen live: an outer
-        # race spall of RB1 passed for a wheel crack in some windows)
         found.append(best)
-    elif gear == 'wheel':
-        found.append({'kind': _tooth_kind(gears[gear], params),
-                      'location': gear,
-                      'characteristic_frequency_hz':
-                      gears[gear]['frequency_hz'],
-                      'confidence': _confidence(wheel['odd'],
-                                                params.gear_threshold),
-                      'score': wheel['odd']})
     return found
+
+
+def _gear_detection(gear: str, scores: Dict[str, float],
+                    params: MonitorParams) -> Dict[str, object]:
+    # a tooth fault of a gear, at its shaft rate (the label's frequency)
+    return {'kind': _tooth_kind(scores, params), 'location': gear,
+            'characteristic_frequency_hz': scores['frequency_hz'],
+            'confidence': _confidence(scores['score'],
+                                      params.gear_threshold),
+            'score': scores['score']}
 
 
 def _tooth_kind(gear: Dict[str, float], params: MonitorParams) -> str:

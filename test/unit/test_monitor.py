@@ -21,10 +21,10 @@ import pytest
 from spindle_sim_ros.dataset.build import build
 from spindle_sim_ros.dataset.score import load_truth, score
 from spindle_sim_ros.dataset.sweep import expand
-from spindle_sim_ros.model.faults import bearing_frequencies
+from spindle_sim_ros.model.faults import active_faults, bearing_frequencies
 from spindle_sim_ros.model.params import SpindleConfig
-from spindle_sim_ros.monitor.core import analyse, bearing_scores, Monitor, \
-    MonitorParams
+from spindle_sim_ros.monitor.core import analyse, bearing_scores, \
+    comb_scores, Monitor, MonitorParams
 from spindle_sim_ros.monitor.offline import false_alarm_rate, \
     monitor_dataset
 
@@ -32,7 +32,7 @@ FS = 25600.0
 MOTOR_HZ = 24.0
 
 
-def _spall_signal(seconds, fault_hz, seed=0):
+def _spall_signal(seconds, fault_hz, seed=0, amplitude=3.0):
     # impacts at fault_hz ringing a 4 kHz resonance, in white noise
     rng = np.random.default_rng(seed)
     n = int(seconds * FS)
@@ -42,7 +42,7 @@ def _spall_signal(seconds, fault_hz, seed=0):
     for t0 in np.arange(0.0, seconds, 1.0 / fault_hz):
         k = int(t0 * FS)
         seg = ring[:n - k]
-        x[k:k + len(seg)] += 3.0 * seg
+        x[k:k + len(seg)] += amplitude * seg
     return np.column_stack([x, rng.normal(0.0, 1.0, n)])
 
 
@@ -73,6 +73,28 @@ def test_analyse_names_the_outer_race_of_rb1():
     found = analyse(readings, FS, MOTOR_HZ, config, MonitorParams())
     assert [(d['kind'], d['location']) for d in found] == [('outer', 'rb1')]
     assert 0.5 <= found[0]['confidence'] <= 1.0
+
+
+def test_the_wheel_comb_is_looked_for_at_the_labels_wheel_rate():
+    # the wheel turns at f1 rb12 / rb21 (f1 / 2.2 with Table 2's radii),
+    # not at f1 z1 / z2 = f1 / 2: a wheel tooth's impacts at the label's
+    # rate give the comb, impacts at f1 / 2 do not
+    config = SpindleConfig().replace(**{
+        'fault.gear_kind': 'crack', 'fault.gear_wheel': 'wheel'})
+    label, = active_faults(config, 1.0, 2.0 * math.pi * MOTOR_HZ)
+    wheel_hz = label['characteristic_frequency_hz']
+    g = config.gear
+    assert wheel_hz == pytest.approx(
+        MOTOR_HZ * g.base_radius_pinion / g.base_radius_wheel, rel=1e-12)
+    params = MonitorParams()
+    # strong impacts, as a wheel tooth's (they fill the spectrum)
+    right = comb_scores(_spall_signal(1.0, wheel_hz, amplitude=30.0), FS,
+                        MOTOR_HZ, config, params)
+    assert right['wheel'] >= params.comb_threshold
+    assert right['wheel'] > right['pinion']
+    halved = comb_scores(_spall_signal(1.0, MOTOR_HZ / 2.0, amplitude=30.0),
+                         FS, MOTOR_HZ, config, params)
+    assert halved['wheel'] < params.comb_threshold
 
 
 def test_monitor_gives_the_same_detections_in_any_block_size():
@@ -134,25 +156,40 @@ SWEEP = {
         'crack': {'fault.gear_kind': 'crack', 'fault.gear_tooth': 3,
                   'fault.gear_severity': 0.3, 'fault.gear_onset': 1.2},
         'pit': {'fault.gear_kind': 'pit', 'fault.gear_tooth': 3,
-                'fault.gear_severity': 0.3, 'fault.gear_onset': 1.2}}},
+                'fault.gear_severity': 0.3, 'fault.gear_onset': 1.2},
+        'wheel_crack': {'fault.gear_kind': 'crack', 'fault.gear_wheel':
+                        'wheel', 'fault.gear_tooth': 3,
+                        'fault.gear_severity': 0.3,
+                        'fault.gear_onset': 1.2}}},
     'outputs': ['parquet']}
 
 
-def test_batch_runs_healthy_outer_spalls_gear_crack_and_pit(tmp_path):
+def test_batch_runs_healthy_outer_spalls_gear_cracks_and_pit(tmp_path):
     build(expand(SWEEP), str(tmp_path), workers=1, progress=False)
     result = monitor_dataset(str(tmp_path), MonitorParams())
     report = score(load_truth(str(tmp_path)), result['detections'])
     per = report['per_kind']
-    assert per['outer']['tp'] == 2 and per['crack']['tp'] == 1
+    # the cracks of the pinion and of the wheel (whose impacts fill the
+    # envelope spectrum with wheel-rate harmonics, once taken for inner
+    # race and ball lines)
+    assert per['outer']['tp'] == 2 and per['crack']['tp'] == 2
     # a pit is told from a crack by its sidebands at the upper mesh
     # harmonics (a crack named as a pit, or the reverse, is a false alarm)
     assert per['pit']['tp'] == 1
     rb2 = {r['run_id'] for r in load_truth(str(tmp_path))
            if any(lab.get('location') == 'rb2' for e in r['timeline']
                   for lab in e['labels'])}
+    wheel = {r['run_id'] for r in load_truth(str(tmp_path))
+             if any(lab.get('location', '').startswith('wheel')
+                    for e in r['timeline'] for lab in e['labels'])}
     false = report['false_detections']
     # no false alarm: not on the healthy run, not a wrong kind or place
-    assert [d for d in false if d['run_id'] not in rb2] == []
+    assert [d for d in false if d['run_id'] not in rb2 | wheel] == []
+    # the wheel: at most the window that starts before the onset (1.2 s;
+    # the comb is not yet full there) names a bearing
+    assert [d for d in false if d['run_id'] in wheel
+            and d['time'] > 1.2 + 1.0 + 1e-9] == []
+    assert len([d for d in false if d['run_id'] in wheel]) <= 1
     # the RB2 spall is seen as itself, not as RB1's inner race (4 x BPFO of
     # RB2 is within 1 % of BPFI + f1 of RB1): at most one window at the
     # onset (1.75 s here, the window half before it) names RB1's inner race
