@@ -53,7 +53,7 @@ once it was found in ``confirm`` consecutive windows.
 
 from dataclasses import dataclass, fields
 import math
-from typing import Dict, List, Sequence
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy import signal
@@ -176,7 +176,8 @@ def squared_envelope_spectrum(x: np.ndarray, fs: float, band_hz: Sequence
 
 
 def bearing_scores(x: np.ndarray, fs: float, motor_hz: float, sensor: str,
-                   config: SpindleConfig, params: MonitorParams
+                   config: SpindleConfig, params: MonitorParams,
+                   spectrum: Optional[Tuple[np.ndarray, np.ndarray]] = None
                    ) -> Dict[str, Dict[str, float]]:
     """
     Return the SES score and frequency of each bearing fault kind.
@@ -193,6 +194,9 @@ def bearing_scores(x: np.ndarray, fs: float, motor_hz: float, sensor: str,
         The bearing (``rb1`` on the pinion shaft, ``rb2`` on the wheel's).
     config, params
         The model's bearing geometry; the monitor's settings.
+    spectrum : (ndarray, ndarray), optional
+        ``squared_envelope_spectrum`` of x with the settings' band, when
+        already computed.
 
     Returns
     -------
@@ -204,8 +208,9 @@ def bearing_scores(x: np.ndarray, fs: float, motor_hz: float, sensor: str,
     shaft_hz = shaft_frequency(config, sensor, 2.0 * math.pi * motor_hz)
     lines = bearing_frequencies(shaft_hz, b.n_balls, b.ball_diameter,
                                 b.pitch_diameter, b.contact_angle)
-    freqs, ses = squared_envelope_spectrum(
-        x, fs, (params.band_low_hz, params.band_high_hz))
+    freqs, ses = spectrum if spectrum is not None else \
+        squared_envelope_spectrum(x, fs, (params.band_low_hz,
+                                          params.band_high_hz))
     df = freqs[1]
     out = {}
     for kind, key in BEARING_LINES.items():
@@ -265,7 +270,8 @@ def _explained(lines: Sequence[float], series: Sequence[float]) -> bool:
 
 
 def comb_scores(x: np.ndarray, fs: float, motor_hz: float,
-                config: SpindleConfig, params: MonitorParams
+                config: SpindleConfig, params: MonitorParams,
+                spectrum: Optional[Tuple[np.ndarray, np.ndarray]] = None
                 ) -> Dict[str, float]:
     """
     Return each shaft's harmonic comb in a squared envelope spectrum.
@@ -290,6 +296,8 @@ def comb_scores(x: np.ndarray, fs: float, motor_hz: float,
         Motor (pinion) shaft frequency, Hz.
     config, params
         The model's radii; the monitor's settings.
+    spectrum : (ndarray, ndarray), optional
+        ``squared_envelope_spectrum`` of x, when already computed.
 
     Returns
     -------
@@ -297,8 +305,9 @@ def comb_scores(x: np.ndarray, fs: float, motor_hz: float,
         ``{'pinion' | 'wheel': score}``.
 
     """
-    freqs, ses = squared_envelope_spectrum(
-        x, fs, (params.band_low_hz, params.band_high_hz))
+    freqs, ses = spectrum if spectrum is not None else \
+        squared_envelope_spectrum(x, fs, (params.band_low_hz,
+                                          params.band_high_hz))
     tol = 1.5 * freqs[1]
     out = {}
     for gear in ('pinion', 'wheel'):
@@ -432,10 +441,14 @@ def analyse(readings: Dict[str, np.ndarray], fs: float, motor_hz: float,
     # sidebands stand above the pinion's. Its odd-order sideband score
     # alone is no test: a bearing fault on either shaft modulates the mesh
     # at both rates (outer race RB1: 0.004-0.006)
+    # each sensor's SES, once (the wheel test and the bearing lines)
+    spectra = {s: squared_envelope_spectrum(
+        readings[s], fs, (params.band_low_hz, params.band_high_hz))
+        for s in SENSORS}
     if wheel['score'] > pinion['score'] and any(
             c['wheel'] >= params.comb_threshold and c['wheel'] > c['pinion']
-            for c in (comb_scores(readings[s], fs, motor_hz, config, params)
-                      for s in SENSORS)):
+            for c in (comb_scores(readings[s], fs, motor_hz, config, params,
+                                  spectra[s]) for s in SENSORS)):
         found.append(_gear_detection('wheel', wheel, params))
         return found
     # one bearing fault at a time: the lines of one spall reach both
@@ -445,7 +458,7 @@ def analyse(readings: Dict[str, np.ndarray], fs: float, motor_hz: float,
     candidates = []
     for sensor in SENSORS:
         scores = bearing_scores(readings[sensor], fs, motor_hz, sensor,
-                                config, params)
+                                config, params, spectra[sensor])
         for kind, sc in scores.items():
             threshold = params.inner_threshold if kind == 'inner' \
                 else params.bearing_threshold
