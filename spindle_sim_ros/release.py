@@ -44,13 +44,26 @@ Catch-up
     leave together. On time, the release time is the due time: wake-up
     latencies below :data:`SLACK_NS` do not feed back.
 
+Grouping
+    A sleep for a row ends :data:`WAKE_DELAY_NS` after its release time,
+    and the wake publishes every row released up to :data:`GROUP_NS`
+    after it: a row leaves at most ``GROUP_NS`` early and
+    ``WAKE_DELAY_NS`` plus the wake latency late (1600 Hz: three samples
+    per wake, -0.95 .. +0.35 ms).
+
 No ROS, no numba import here.
 """
 
 #: largest rate after a stall, as a multiple of the nominal one
 CATCH_UP = 1.5
-#: ns, a row due within this of now leaves without a sleep
-GROUP_NS = 700_000
+#: ns, a row due within this of now leaves without a sleep (early)
+GROUP_NS = 950_000
+#: ns, a sleep ends this long after the due time of the row it waits for,
+#: so one wake takes the rows due from WAKE_DELAY_NS before it to
+#: GROUP_NS after it: at 1600 Hz three samples (1.25 ms) per wake, each
+#: within 1 ms of its due time (a wake costs ~90 us in a VM: 533 wakes/s
+#: instead of 800 with a 0.7 ms early-only group)
+WAKE_DELAY_NS = 350_000
 #: ns, publication later than its release time by more than this is a
 #: stall: the following rows are rate-limited from the publication on
 SLACK_NS = 1_000_000
@@ -106,7 +119,7 @@ def make_release(now, sleep_until, publish):
             while t < start - GROUP_NS:
                 if stop[0] != 0:
                     return i
-                wake = start
+                wake = start + WAKE_DELAY_NS
                 if wake > t + MAX_SLEEP_NS:
                     wake = t + MAX_SLEEP_NS
                 sleep_until(ctx, wake)

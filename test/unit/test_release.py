@@ -30,7 +30,7 @@ import pytest
 from spindle_sim_ros.native_release import Batch, build_batch, \
     NativeSchedule
 from spindle_sim_ros.release import CATCH_UP, GROUP_NS, make_release, \
-    SLACK_NS
+    SLACK_NS, WAKE_DELAY_NS
 
 # ctx slots
 CLOCK, LATENCY, COST, STALL_AT, STALL, COUNT, FAIL, LOG = range(8)
@@ -101,10 +101,15 @@ def test_on_time_each_row_leaves_at_its_due_time_in_order():
     done, lateness, carry, log = run(TWIN, rows)
     assert done == len(rows)
     np.testing.assert_array_equal(log[:, 1], rows[:, 2])
-    # never earlier than GROUP, never later than the wake latency plus
-    # the other sensor's publish (60 us + 3 us in the fakes)
+    # never earlier than GROUP, never later than the wake's delay plus
+    # its latency and the other sensor's publish (60 us + 3 us in the
+    # fakes), so within 1 ms of the due time either way
     assert lateness.min() >= -GROUP_NS
-    assert lateness.max() <= 60_000 + 3_000
+    assert lateness.max() <= WAKE_DELAY_NS + 60_000 + 3_000
+    assert np.abs(lateness).max() < 1 * MS
+    # three samples (six rows) per wake at 1600 Hz, not two
+    wakes = np.count_nonzero(np.diff(log[:, 0]) > 3_000)
+    assert wakes + 1 == pytest.approx(len(rows) / 6, abs=1)
     assert carry[3] == 0
 
 
@@ -119,12 +124,15 @@ def test_after_a_stall_the_backlog_leaves_at_most_1_5_times_the_rate():
     # the worst lateness is the stall (plus wake latency and publishes)
     assert lateness.max() == pytest.approx(stall, abs=1 * MS)
     # any 100 ms of publications holds at most CATCH_UP x its nominal
-    # samples, plus the one burst of SLACK_NS the rule allows and one
-    # sample of rounding at each edge (2 sensors per sample)
+    # samples, plus the one burst of SLACK_NS the rule allows, one wake's
+    # group (GROUP_NS + WAKE_DELAY_NS of releases) and one sample of
+    # rounding at each edge (2 sensors per sample)
     t = log[:, 0]
     window = 100 * MS
     counts = np.searchsorted(t, t + window, side='left') - np.arange(len(t))
-    bound = 2 * (CATCH_UP * rate * window / 1e9 + rate * SLACK_NS / 1e9 + 2)
+    group = CATCH_UP * rate * (GROUP_NS + WAKE_DELAY_NS) / 1e9
+    bound = 2 * (CATCH_UP * rate * window / 1e9 + rate * SLACK_NS / 1e9
+                 + group + 2)
     assert counts.max() <= bound, (counts.max(), bound)
     # ... and the stall made it that fast: the limit is what holds it
     assert counts.max() >= 2 * 1.4 * rate * window / 1e9
@@ -133,7 +141,7 @@ def test_after_a_stall_the_backlog_leaves_at_most_1_5_times_the_rate():
     assert span.min() >= 2e9 / CATCH_UP - SLACK_NS - 2 * MS
     # caught up: back on time 2 x the stall / (CATCH_UP - 1) later at most
     back = stall_at + stall + stall * CATCH_UP / (CATCH_UP - 1) + 10 * MS
-    assert np.all(lateness[t > back] <= 100_000)
+    assert np.all(lateness[t > back] <= WAKE_DELAY_NS + 100_000)
 
 
 def test_a_stop_returns_before_the_next_sleep():
