@@ -45,6 +45,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, \
 from rclpy.serialization import serialize_message
 
 from . import interface, messages, network
+from .bag_chunk import CloudCdr
 from .commands import CommandInput, RateLimitedLog
 from .fault_labels import current_labels, label_array, label_speed, \
     LabelTracker
@@ -55,6 +56,7 @@ from .pacing import Pacer, RESYNC, WAIT
 from .private_api import raw_publisher, rcl_publish_serialized, \
     rcl_publisher_pointer
 from .publish_schedule import PublishSchedule
+from .qos_warnings import QosWarnings
 from .reporting import Reporter
 from .ros_params import ParameterGate, StartupError
 from .startup import NODE_NAME, run, scenario_runner
@@ -155,6 +157,8 @@ class SpindleSimNode(Node):
         rate, imu = self.config.sensor.daq_rate_hz, \
             self.config.sensor.imu_rate_hz
         self.pubs = {}
+        # incompatible-QoS warnings read at 1 Hz, not 44 waitables
+        self.qos_warnings = QosWarnings(self.get_logger().warning)
         for row in interface.topics(self.params.publish_clock):
             # three ticks: a sample lost in a burst is resent only after
             # the reader's NACK (Fast DDS heartbeats every 3 s), so the
@@ -163,7 +167,10 @@ class SpindleSimNode(Node):
                                             self.params.block_size,
                                             3 * self.pacer.blocks_per_tick)
             self.pubs[row.name] = self.create_publisher(
-                interface.message_class(row.type), row.name, qos(row, depth))
+                interface.message_class(row.type), row.name, qos(row, depth),
+                event_callbacks=self.qos_warnings.callbacks())
+            self.qos_warnings.watch(self.pubs[row.name],
+                                    self.pubs[row.name].topic_name)
         self.diag_pub, self.fault_pub = self.pubs['diagnostics'], \
             self.pubs['fault_labels']
         self.clock_pub = self.pubs.get('/clock')
@@ -172,6 +179,11 @@ class SpindleSimNode(Node):
         # the Imu streams are serialized bytes, 128 messages per block
         self._raw = {t: raw_publisher(self.pubs[t]) for t in self.pubs
                      if t.startswith('accel/')}
+        # the clouds as CDR bytes for the native path: the bag's packer
+        # (one bytes copy of the data, checked against rclpy once), not
+        # rclpy's element-wise conversion of 90 kB of truth per block
+        self._serializers = {self.pubs[t]: CloudCdr(
+            serialize_message).serialize for t in ('vibration', 'truth')}
         self._publish_labels(0, 0.0, None)
         inputs = CommandInput(self, self.telemetry, self._reject_log)
         handlers = {'cmd/cutting': inputs.on_cutting,
@@ -414,7 +426,8 @@ class SpindleSimNode(Node):
             self.schedule.push(build_batch(
                 [(p[self.pubs[i.topic]], i.messages) for i in encoded.imu],
                 np.round(imu_due * 1e9).astype(np.int64),
-                [(p[pub], _serialized(m)) for pub, m in block_msgs],
+                [(p[pub], self._serialized(pub, m)) for pub, m in
+                 block_msgs],
                 round(due(last + 1) * 1e9), self.pacer.late_limit,
                 last + 1))
             return
@@ -451,6 +464,12 @@ class SpindleSimNode(Node):
         # frequencies follow a run-up without lag (fault_labels.label_speed)
         self._publish_labels(last, label_speed(block['motor_speed']), None)
 
+    def _serialized(self, pub, msg) -> bytes:
+        """Return a message as CDR bytes (some are serialized already)."""
+        if isinstance(msg, bytes):
+            return msg
+        return self._serializers.get(pub, serialize_message)(msg)
+
     def _publish_labels(self, index: int, motor_speed: float,
                         queue) -> None:
         # fault_labels: at t = 0, then whenever the active faults change;
@@ -464,11 +483,6 @@ class SpindleSimNode(Node):
                 self.fault_pub.publish(msg)
             else:
                 queue.append((self.fault_pub, msg))
-
-
-def _serialized(msg) -> bytes:
-    """Return a message as CDR bytes (some are serialized already)."""
-    return msg if isinstance(msg, bytes) else serialize_message(msg)
 
 
 def _imu_send(calls, k: int):

@@ -30,6 +30,10 @@ or rosbags silently drops a fast path:
   ``rcl_publisher_t *`` behind an rclpy publisher (``handle.pointer``) and
   librcl's ``rcl_publish_serialized_message`` through ctypes, so compiled
   code publishes without the GIL (:mod:`.native_release`);
+- :func:`incompatible_qos_poll`: rclpy's ``_rclpy.EventHandle`` of a
+  publisher's offered-incompatible-QoS event, read by a 1 Hz timer
+  (:mod:`.qos_warnings`) instead of a waitable per publisher that the
+  executor adds to its wait set twice per tick;
 - :class:`BulkMcap`: rosbags' MCAP writer internals, writing a block's
   Imu messages as one numpy array;
 - :func:`libyaml_dumps`: rosbags' module-level ``YAML`` (ruamel, pure
@@ -109,6 +113,49 @@ def rcl_publish_serialized():
         f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
         return f
     return None
+
+
+def event_handle_available() -> bool:
+    """Return whether rclpy has the ``EventHandle`` :func:`incompatible_qos_poll` needs."""
+    try:
+        from rclpy.impl.implementation_singleton import \
+            rclpy_implementation as _rclpy
+        return hasattr(_rclpy, 'EventHandle')
+    except ImportError:
+        return False
+
+
+def incompatible_qos_poll(publisher) -> Optional[Callable[[], Optional[
+        str]]]:
+    """
+    Return a poll of a publisher's offered-incompatible-QoS event, or None.
+
+    The poll returns the last incompatible policy's name (``RELIABILITY``,
+    ...) when subscriptions requesting an incompatible QoS were discovered
+    since the previous poll, else None; it needs no wait set. None when
+    rclpy lacks ``EventHandle`` (the publisher then needs rclpy's default
+    event callbacks).
+    """
+    try:
+        from rclpy.event_handler import QoSPublisherEventType
+        from rclpy.impl.implementation_singleton import \
+            rclpy_implementation as _rclpy
+        from rclpy.qos import qos_policy_name_from_kind
+        with publisher.handle:
+            event = _rclpy.EventHandle(
+                publisher.handle, QoSPublisherEventType
+                .RCL_PUBLISHER_OFFERED_INCOMPATIBLE_QOS)
+    except (ImportError, AttributeError, TypeError, RuntimeError):
+        return None
+
+    def poll() -> Optional[str]:
+        with event:
+            status = event.take_event()
+        if status is None or not status.total_count_change:
+            return None
+        return qos_policy_name_from_kind(status.last_policy_kind)
+    poll.event = event  # referenced as long as the poll
+    return poll
 
 
 def imu_stamp(payload: bytes) -> int:

@@ -97,6 +97,7 @@ class Reporter:
     def publish_diagnostics(self) -> None:
         """Publish one diagnostics status (the 1 Hz timer)."""
         n, t, p = self.node, self.node.telemetry, self.node.pacer
+        n.qos_warnings.poll()
         t.commands = n.commands
         # published, not computed (a look-ahead computes ahead)
         t.samples = n.published_samples()

@@ -133,3 +133,37 @@ def test_libyaml_dumps_swaps_rosbags_yaml():
         assert swapped, 'PyYAML has no libyaml or rosbags no writer.YAML'
         assert writer.YAML is private_api._LibYaml
     assert writer.YAML is before
+
+
+def test_incompatible_qos_is_polled_without_waitables():
+    import time
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from spindle_sim_ros.qos_warnings import QosWarnings
+    context = _context()
+    try:
+        node = rclpy.create_node('qos_probe', context=context)
+        warnings = []
+        watch = QosWarnings(warnings.append)
+        before = len(list(node.waitables))
+        pub = node.create_publisher(
+            String, 'qos_probe_topic',
+            QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT),
+            event_callbacks=watch.callbacks())
+        # the fast path: no waitable for the executor's wait sets
+        assert len(list(node.waitables)) == before
+        assert watch.watch(pub, pub.topic_name), 'rclpy has no EventHandle'
+        assert watch.poll() == 0 and not warnings
+        # a reliable reader cannot match a best-effort writer
+        node.create_subscription(String, 'qos_probe_topic', lambda m: None,
+                                 QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+        end = time.monotonic() + 10.0
+        while not warnings and time.monotonic() < end:
+            watch.poll()
+            time.sleep(0.05)
+        assert len(warnings) == 1
+        assert "topic '/qos_probe_topic'" in warnings[0]
+        assert warnings[0].endswith('Last incompatible policy: RELIABILITY')
+        assert watch.poll() == 0  # each discovery reported once
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
