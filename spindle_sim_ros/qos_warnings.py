@@ -18,13 +18,12 @@ The incompatible-QoS warning of the node's publishers, read at 1 Hz.
 rclpy gives every publisher default QoS event callbacks: two waitables
 each (incompatible QoS, incompatible type), which its executor adds to a
 freshly built wait set twice per timer tick (50 times a second with 22
-publishers: 44 waitables, ~10 % of the node's CPU at the defaults). The
+publishers: 44 waitables, about 0.025 of a core measured in-process). The
 node creates its publishers without them and :class:`QosWarnings` reads
 each publisher's incompatible-QoS status from the 1 Hz diagnostics timer
 instead, logging rclpy's own warning text (so a user still sees it, at
-most a second later). The incompatible-type event is not watched: the
-node's types come from :mod:`.interface` and rmw_fastrtps does not
-report it.
+most a second later). The incompatible-type event is not watched (the
+node's types come from :mod:`.interface`).
 """
 
 from typing import Callable, Dict, Optional
