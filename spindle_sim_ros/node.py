@@ -391,6 +391,7 @@ class SpindleSimNode(Node):
     def destroy_node(self) -> None:
         """Stop the publishing thread, then destroy the node."""
         self.schedule.stop()
+        self.qos_warnings.close()
         super().destroy_node()
 
     def _publish(self, block, encoded: messages.EncodedBlock,

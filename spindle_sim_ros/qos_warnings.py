@@ -70,6 +70,18 @@ class QosWarnings:
             self._polls[topic] = poll
         return poll is not None
 
+    def close(self) -> None:
+        """
+        Destroy the event handles (before the node is destroyed).
+
+        Each holds its publisher's rcl handle, and through it the rcl
+        node: left alive, the node stays in the ROS graph after
+        ``destroy_node``.
+        """
+        for poll in self._polls.values():
+            poll.event.destroy_when_not_in_use()
+        self._polls.clear()
+
     def poll(self) -> int:
         """Log a warning per publisher with new incompatible subscriptions."""
         found = 0

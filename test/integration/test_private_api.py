@@ -164,6 +164,8 @@ def test_incompatible_qos_is_polled_without_waitables():
         assert "topic '/qos_probe_topic'" in warnings[0]
         assert warnings[0].endswith('Last incompatible policy: RELIABILITY')
         assert watch.poll() == 0  # each discovery reported once
+        watch.close()
+        assert watch.poll() == 0
         node.destroy_node()
     finally:
         rclpy.shutdown(context=context)
