@@ -282,11 +282,14 @@ def test_probe_checks_every_stream_of_a_running_node(tmp_path):
         assert s['missing'] == 0 and s['repeated'] == 0, (topic, s['events'])
     assert summary['nonfinite'] == {}
     assert streams['vibration']['samples'] == streams['truth']['samples']
-    # the Imu streams keep pace: they end at most the FIR latency (233
-    # samples) and a block behind the DAQ stream
+    # the Imu streams keep pace: each Imu sample leaves at its own due
+    # time and a block's clouds with its last sample (doc/pacing.md), so at
+    # the stop an Imu stream may be up to one block (less the FIR latency,
+    # 233 samples) ahead of the DAQ stream, and at most the FIR latency and
+    # a block behind it
     for sensor in interface.SENSOR_NAMES:
         behind = streams['vibration']['next_index'] - \
             streams[f'accel/{sensor}']['next_index']
-        assert 0 <= behind <= 2 * BLOCK, sensor
+        assert -BLOCK <= behind <= 2 * BLOCK, sensor
     assert summary['values_checked'] > 10 * streams['vibration']['samples']
     assert probe.messages('joint_states')[-1].name == ['motor', 'spindle']

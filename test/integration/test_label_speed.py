@@ -23,6 +23,7 @@ frequency of the true speed there (the model's, smoothed over four mesh
 periods) within the 1 % republication rule.
 """
 
+import math
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -136,7 +137,12 @@ def test_labels_are_never_stale_during_a_run_up_and_a_supply_change():
         assert float(values['shaft_hz']) == pytest.approx(expected,
                                                           rel=0.015), k
         checked += 1
-    assert checked >= 65
+    # every block after the start call is checked but those computed
+    # before the start took effect (a command shows within look_ahead and
+    # one block, doc/pacing.md) and the first ones from rest (< 10 %)
+    latency = math.ceil(node.params.look_ahead * RATE / BLOCK) + 1
+    assert checked >= (len(truth) - 1 - started) - latency - 2
+    assert checked >= 60
     # the labels moved with the speed, down to the 40 Hz supply's
     shaft = [float({kv.key: kv.value for kv in m.status[-1].values}
                    ['shaft_hz']) for m in labels if m.status]
