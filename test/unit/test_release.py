@@ -107,9 +107,9 @@ def test_on_time_each_row_leaves_at_its_due_time_in_order():
     assert lateness.min() >= -GROUP_NS
     assert lateness.max() <= WAKE_DELAY_NS + 60_000 + 3_000
     assert np.abs(lateness).max() < 1 * MS
-    # three samples (six rows) per wake at 1600 Hz, not two
+    # two samples (four rows) per wake at 1600 Hz, not one
     wakes = np.count_nonzero(np.diff(log[:, 0]) > 3_000)
-    assert wakes + 1 == pytest.approx(len(rows) / 6, abs=1)
+    assert wakes + 1 == pytest.approx(len(rows) / 4, abs=1)
     assert carry[3] == 0
 
 
