@@ -41,6 +41,7 @@ from typing import Callable, List, Sequence
 from builtin_interfaces.msg import Time
 import numpy as np
 
+from .imu_encoder import stamped_copies
 from .indicator_topics import block_speed
 from .messages import joint_values, sample_times_ns
 from .model import Block, SpindleConfig
@@ -111,15 +112,10 @@ class FixedCdr:
 
     def pack(self, times_ns: np.ndarray, values: np.ndarray) -> np.ndarray:
         """Return one message per row of ``values`` (k, n), a uint8 row each."""
-        times_ns = np.asarray(times_ns, dtype=np.int64)
-        k = len(times_ns)
-        raw = np.tile(self.template, k)
-        rec = raw.view(self.dtype)
-        rec['sec'] = times_ns // 10 ** 9
-        rec['nanosec'] = times_ns % 10 ** 9
+        raw, rec = stamped_copies(self.template, self.dtype, times_ns)
         for j in range(self.n_values):
             rec[f'v{j}'] = values[:, j]
-        return raw.reshape(k, len(self.template))
+        return raw
 
     def one(self, stamp_ns: int, values: Sequence[float]) -> bytes:
         """Return one message's bytes (the slow path if the check failed)."""

@@ -129,15 +129,41 @@ class ImuEncoder:
         Only when :attr:`raw` (the layout check passed): the rows are the
         bytes :meth:`encode` returns, for a writer that takes them whole.
         """
-        times_ns = np.asarray(times_ns, dtype=np.int64)
-        n = len(times_ns)
-        raw = np.tile(self._template, n)
-        rec = raw.view(self._dtype)
-        rec['sec'] = times_ns // 10 ** 9
-        rec['nanosec'] = times_ns % 10 ** 9
+        raw, rec = stamped_copies(self._template, self._dtype, times_ns)
         rec['ax'] = ax
         rec['ay'] = ay
-        return raw.reshape(n, len(self._template))
+        return raw
+
+
+def stamped_copies(template: np.ndarray, dtype: np.dtype, times_ns):
+    """
+    Return copies of a serialized message, one per stamp, and their records.
+
+    Parameters
+    ----------
+    template : ndarray of uint8
+        One serialized message whose header stamp is at the fields ``sec``
+        and ``nanosec`` of ``dtype``.
+    dtype : numpy.dtype
+        The record layout of one message (``itemsize`` = its length).
+    times_ns : array_like of int
+        Header stamps, ns.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        The messages, uint8 of shape (n, len(template)), and the same
+        memory viewed as ``dtype`` records (stamps set) for the caller to
+        fill in the values.
+
+    """
+    times_ns = np.asarray(times_ns, dtype=np.int64)
+    raw = np.tile(template, len(times_ns)).reshape(len(times_ns),
+                                                   len(template))
+    rec = raw.reshape(-1).view(dtype)
+    rec['sec'] = times_ns // 10 ** 9
+    rec['nanosec'] = times_ns % 10 ** 9
+    return raw, rec
 
 
 def _serialize(msg) -> bytes:
