@@ -105,6 +105,9 @@ class SpindleSimNode(Node):
             self.model = SpindleModel(self.config)
         except ParameterError as err:
             raise StartupError(str(err)) from None
+        # both kernel variants now: a fault set at run time must not stall
+        # the stream by loading (or compiling) the fault one
+        self.model.warm_up()
         rate = self.config.sensor.daq_rate_hz
         self.encoder = messages.BlockEncoder(self.config,
                                              self.params.frame_prefix)

@@ -419,6 +419,31 @@ class SpindleModel:
         state.commands = cmd.copy()
         state.faults = fp.copy()
 
+    def warm_up(self) -> None:
+        """
+        Load (or compile) both branches of the compiled step kernel now.
+
+        The kernel has a healthy and a fault variant (``fp[F_ANY]``,
+        :mod:`.kernel`); numba loads a variant at its first call, from
+        its cache in ~0.1-0.5 s or, on a cold cache, compiling it in
+        1.6-2.8 s (measured on this 2-core machine). A live node calls
+        this at start, so the first fault switched on at run time does
+        not stall the stream. Runs one sample of each variant on a
+        scratch state; nothing of this model or its states changes.
+        """
+        state = self.initial_state(Commands())
+        cmd = self.command_vector(Commands())
+        fp = self.faults.vector(0.0)
+        st = self.structure
+        for on in (0.0, 1.0):
+            x = state.x.copy()
+            vector = fp.copy()
+            vector[kernel.F_ANY] = on  # no fault term is on: a plain step
+            kernel.advance(1, self.params, cmd, st.mass, st.k0,
+                           st.mesh_vector, st.rigid_mode, self._mr_over_jr,
+                           self._ainv, self._w, self._gw, x,
+                           np.empty((1, kernel.N_CHANNELS)), vector)
+
     def advance(self, state: SpindleState, n_samples: int,
                 commands: Optional[Commands] = None) -> Block:
         """

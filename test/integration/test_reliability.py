@@ -68,11 +68,30 @@ def start(start_sim):
     return run
 
 
-def assert_clean(checker):
-    """Assert every sample exactly once and every value finite."""
+#: diagnostics keys that say where a lost sample went (the node's side)
+NODE_SIDE = ('samples', 'blocks', 'late_messages_1ms', 'overruns',
+             'max_lateness_ms', 'resyncs', 'tick_errors', 'numerical_errors',
+             'lag_s', 'achieved_real_time_factor')
+
+
+def assert_clean(checker, node=None):
+    """
+    Assert every sample exactly once and every value finite.
+
+    A failure names every irregular stream (not only the first) with its
+    events and arrival time, the node's last counters and, with ``node``,
+    the end of its log: enough to tell a DDS loss from a node bug.
+    """
     summary = checker.summary()
-    for topic, s in summary['streams'].items():
-        assert s['missing'] == 0 and s['repeated'] == 0, (topic, s['events'])
+    bad = {topic: (s['missing'], s['repeated'], s['events'])
+           for topic, s in summary['streams'].items()
+           if s['missing'] or s['repeated']}
+    if bad:
+        last = checker.last_diagnostics() or {}
+        counters = {k: last.get(k) for k in NODE_SIDE}
+        log = node.text()[-2000:] if node is not None else ''
+        pytest.fail(f'irregular streams {bad}; checked '
+                    f'{sorted(summary["streams"])}; node {counters}\n{log}')
     assert sum(summary['nonfinite'].values()) == 0, \
         summary['nonfinite_events']
     return summary
@@ -525,12 +544,42 @@ def test_hostile_commands_and_parameters(start):
 
         # every sample of every stream exactly once, every value finite
         assert node.alive()
-        assert_clean(checker)
+        assert_clean(checker, node)
         code, _ = node.stop(signal.SIGINT)
         assert code == 0
     finally:
         if node.alive():
             node.stop(signal.SIGKILL)
+        checker.close()
+
+
+# -- a fault switched on at run time ------------------------------------------------
+
+@pytest.mark.slow
+def test_first_fault_at_run_time_does_not_stall_the_stream(start, tmp_path):
+    # an empty numba cache, as on a fresh install: the node loads both
+    # kernel variants at start (SpindleModel.warm_up). Without, the first
+    # fault set at run time compiled the fault variant inside the stream:
+    # no block for 1.6-2.8 s on this machine, then a catch-up burst
+    node = start(extra_env={'NUMBA_CACHE_DIR': str(tmp_path / 'numba')})
+    checker = StreamChecker(topics=('vibration',), keep=('vibration',))
+    try:
+        assert checker.wait_for_data(120.0), node.text()[-3000:]
+        checker.spin(1.0)
+        t_set = time.monotonic()
+        result = checker.set_parameter('fault.unbalance_motor', 1e-4)
+        assert result.successful, result.reason
+        assert time.monotonic() - t_set < 1.0  # answered, not compiling
+        checker.spin(3.0)
+        arrivals = np.array(checker.arrivals('vibration'))
+        after = arrivals[arrivals > t_set - 0.5]
+        # blocks every 40 ms at real time: 0.5 s allows a loaded machine's
+        # scheduling, a kernel load (>= 1.6 s cold, measured) does not fit
+        assert len(after) > 50 and np.diff(after).max() < 0.5, \
+            np.diff(after).max()
+        assert_clean(checker)
+        assert node.alive()
+    finally:
         checker.close()
 
 
