@@ -139,17 +139,30 @@ def measure(env, namespaces, params, warmup, window):
 
 
 def bench_cpu(env, warmup=3.0, window=5.0, params=()):
-    """Return the CPU use of one real-time node, fraction of one core."""
+    """
+    Return the CPU use of one real-time node, fraction of one core.
+
+    The window starts ``warmup`` s after the node's first diagnostics
+    message, not after its start: imports, kernel loads and the release
+    loop's compile (2-5 s of CPU) are start-up, not the steady cost.
+    """
     node = start_node(env, '', *params)
     # a subscriber process taking every data stream, as a logger would
     sink = NodeProcess(env=env, module='spindle_sim_ros.harness.sink')
+    probe = StreamChecker(topics=['diagnostics'], name='bench_cpu_probe')
     try:
+        if not probe.spin(60.0, until=lambda: len(probe.diagnostics) > 0):
+            raise RuntimeError('the node published no diagnostics in 60 s')
+        probe.close()
+        probe = None
         time.sleep(warmup)
         c0, t0 = node.cpu_seconds(), time.monotonic()
         time.sleep(window)
         c1, t1 = node.cpu_seconds(), time.monotonic()
         return (c1 - c0) / (t1 - t0)
     finally:
+        if probe is not None:
+            probe.close()
         stop([node, sink])
 
 
