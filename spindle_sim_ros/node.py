@@ -18,7 +18,8 @@ The ``spindle_sim`` node: a virtual spindle streaming in real time.
 Wiring only: parameters (:mod:`.ros_params`) -> :class:`SpindleConfig`,
 one ``model.advance`` of ``block_size`` samples per block, paced by
 :class:`~.pacing.Pacer`, the block -> messages conversion of
-:mod:`.messages`, endpoints from the table of :mod:`.interface`, commands
+:mod:`.messages`, published at their due times by :mod:`.outgoing`,
+endpoints from the table of :mod:`.interface`, commands
 checked by :mod:`.commands`, diagnostics from :class:`~.telemetry.Telemetry`
 and start-up in :mod:`.startup`.
 
@@ -42,20 +43,15 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, \
     ReliabilityPolicy
-from rclpy.serialization import serialize_message
 
 from . import interface, messages, network
-from .bag_chunk import CloudCdr
 from .commands import CommandInput, RateLimitedLog
 from .fault_labels import current_labels, label_array, label_speed, \
     LabelTracker
 from .indicator_topics import IndicatorEncoder
 from .model import Commands, NumericalError, ParameterError, SpindleModel
-from .native_release import build_batch, compile_release, NativeSchedule
+from .outgoing import Outgoing
 from .pacing import Pacer, RESYNC, WAIT
-from .private_api import raw_publisher, rcl_publish_serialized, \
-    rcl_publisher_pointer
-from .publish_schedule import PublishSchedule
 from .qos_warnings import QosWarnings
 from .reporting import Reporter
 from .ros_params import ParameterGate, StartupError
@@ -143,7 +139,7 @@ class SpindleSimNode(Node):
         self._create_interfaces()
         # with a look-ahead every message leaves at its due time from a
         # publishing thread (without, blocks are published when computed)
-        self.schedule = self._make_schedule()
+        self.outgoing = self._make_outgoing()
         self._timer = None
         self._start_timer()
         self.reporter = Reporter(self)
@@ -179,14 +175,6 @@ class SpindleSimNode(Node):
         self.clock_pub = self.pubs.get('/clock')
         self._clock_type = interface.message_class(
             interface.topic('/clock').type)
-        # the Imu streams are serialized bytes, 128 messages per block
-        self._raw = {t: raw_publisher(self.pubs[t]) for t in self.pubs
-                     if t.startswith('accel/')}
-        # the clouds as CDR bytes for the native path: the bag's packer
-        # (one bytes copy of the data, checked against rclpy once), not
-        # rclpy's element-wise conversion of 90 kB of truth per block
-        self._serializers = {self.pubs[t]: CloudCdr(
-            serialize_message).serialize for t in ('vibration', 'truth')}
         self._publish_labels(0, 0.0, None)
         inputs = CommandInput(self, self.telemetry, self._reject_log)
         handlers = {'cmd/cutting': inputs.on_cutting,
@@ -203,57 +191,31 @@ class SpindleSimNode(Node):
                 interface.message_class(row.type), row.name,
                 services[row.name], qos_profile=qos(row, int(row.depth)))
 
-    def _make_schedule(self):
-        """Return the publishing schedule; set :attr:`release_path`."""
-        #: 'native' (compiled, no GIL), 'python' (the fallback thread) or
-        #: 'none' (look_ahead 0: each block published when computed)
-        self.release_path = 'none'
-        if self.params.look_ahead <= 0.0:
-            return PublishSchedule(self.pacer.clock)
-        why = None
-        self._pointers = {pub: rcl_publisher_pointer(pub)
-                          for pub in self.pubs.values()}
-        rcl_publish = rcl_publish_serialized()
-        if rcl_publish is None or None in self._pointers.values():
-            why = 'rclpy or librcl lacks the rcl publisher internals'
-        elif not all(enc.raw for enc in self.encoder.imu.values()):
-            why = 'the Imu CDR layout check failed'
-        else:
-            try:
-                release = compile_release(rcl_publish)
-            except Exception as err:  # noqa: B902 - fall back, say why
-                why = f'numba: {type(err).__name__}: {err}'
-        if why is None:
-            self.release_path = 'native'
-            schedule = NativeSchedule(
-                release, lambda text: self._failed(f'publishing: {text}'),
-                self.params.release_priority)
-        else:
-            self.get_logger().warning(
-                f'Imu samples published from a Python thread, not the '
-                f'native release loop ({why}): expect late samples')
-            self.release_path = 'python'
-            schedule = PublishSchedule(self.pacer.clock, self._send_failed)
-        if sys.getswitchinterval() > 0.0005:
-            # the publishing thread gets the GIL within 0.5 ms (default
-            # 5 ms) while a block is computed: the Python fallback at each
-            # send, the compiled one between two blocks (0.6 ms apart)
-            sys.setswitchinterval(0.0005)
-        schedule.start()
-        if self.release_path == 'native':
+    def _make_outgoing(self) -> Outgoing:
+        """Return the publishing path of the blocks (:mod:`.outgoing`)."""
+        out = Outgoing(self.pubs, self.pacer.clock, self.params.look_ahead,
+                       all(enc.raw for enc in self.encoder.imu.values()),
+                       self.params.release_priority, self._failed,
+                       self.get_logger().warning)
+        if out.release_path == 'native':
             how = (f'real-time priority {self.params.release_priority}'
-                   if schedule.realtime else 'normal priority')
+                   if out.realtime else 'normal priority')
             self.get_logger().info(f'publishing thread: compiled, {how}')
-        return schedule
+        return out
 
-    def _send_failed(self, err: Exception) -> None:
-        self._failed(f'publishing: {type(err).__name__}: {err}')
+    @property
+    def release_path(self) -> str:
+        """Return how blocks are published: 'native', 'python' or 'none'."""
+        return self.outgoing.release_path
+
+    @property
+    def schedule(self):
+        """Return the publishing thread (lateness, published index)."""
+        return self.outgoing.schedule
 
     def published_samples(self) -> int:
         """Return the DAQ samples whose messages have all been published."""
-        if self.release_path == 'none':
-            return self.state.sample_index
-        return self.schedule.published_index
+        return self.outgoing.published_samples(self.state.sample_index)
 
     def _apply_parameters(self, config, params, model) -> None:
         old = self.params
@@ -393,24 +355,20 @@ class SpindleSimNode(Node):
 
     def destroy_node(self) -> None:
         """Stop the publishing thread, then destroy the node."""
-        self.schedule.stop()
+        self.outgoing.stop()
         self.qos_warnings.close()
         super().destroy_node()
 
     def _publish(self, block, encoded: messages.EncodedBlock,
                  extra) -> None:
-        """Queue the block's messages, each at its due wall time."""
-        if self.params.look_ahead <= 0.0:
-            self._publish_now(block, encoded, extra)
-            return
+        """Hand the block's messages to :mod:`.outgoing`, due or now."""
         last = block.start_index + len(block) - 1
-        if not self._started:
+        if not self._started and self.outgoing.release_path != 'none':
             # the pace starts when the first block is ready: its compute
             # (loading the kernels, ~1 s) is start-up, not a stall to
             # catch up from at 1.5 x for three times as long
             self._started = True
             self.pacer.anchor(block.start_index)
-        due = self.pacer.due
         block_msgs = [(self.pubs[t], m) for t, m in
                       encoded.per_block() + tuple(extra.items())]
         if self.clock_pub is not None:
@@ -423,56 +381,14 @@ class SpindleSimNode(Node):
         # frequencies follow a run-up without lag (fault_labels.label_speed)
         self._publish_labels(last, label_speed(block['motor_speed']),
                              block_msgs)
-        # the Imu sample at DAQ index i is due with sample i (at i + 1)
-        imu_due = due(self.encoder.imu_index.astype(np.int64) + 1)
-        if self.release_path == 'native':
-            p = self._pointers
-            self.schedule.push(build_batch(
-                [(p[self.pubs[i.topic]], i.messages) for i in encoded.imu],
-                np.round(imu_due * 1e9).astype(np.int64),
-                [(p[pub], self._serialized(pub, m)) for pub, m in
-                 block_msgs],
-                round(due(last + 1) * 1e9), self.pacer.late_limit,
-                last + 1))
+        if self.outgoing.release_path == 'none':
+            self.outgoing.send_now(encoded.imu, block_msgs)
             return
-        sends = []  # (due time, send), in due order
-        calls = []
-        for imu in encoded.imu:
-            publish = self._raw.get(imu.topic) if imu.raw else None
-            calls.append((publish or self.pubs[imu.topic].publish,
-                          imu.messages))
-        if calls:
-            for k, at in enumerate(imu_due):
-                sends.append((float(at), _imu_send(calls, k)))
-        sends.append((due(last + 1), _block_send(block_msgs)))
-        self.schedule.push(sends, self.pacer.late_limit, last + 1)
-
-    def _publish_now(self, block, encoded: messages.EncodedBlock,
-                     extra) -> None:
-        """Publish every message of the block now (no look-ahead)."""
-        last = block.start_index + len(block) - 1
-        if self.clock_pub is not None:
-            self.clock_pub.publish(self._clock_type(
-                clock=messages.index_to_time(last, block.rate)))
-        for topic, msg in encoded.per_block() + tuple(extra.items()):
-            self.pubs[topic].publish(msg)
-        for imu in encoded.imu:
-            publish = self._raw.get(imu.topic) if imu.raw else None
-            publish = publish or self.pubs[imu.topic].publish
-            for m in imu.messages:
-                publish(m)
-        self.telemetry.take_block(block, self.run_state.update(
-            block, self.commands, self.model), self.model.config,
-            self.commands)
-        # the speed at the last sample without its mesh ripple: label
-        # frequencies follow a run-up without lag (fault_labels.label_speed)
-        self._publish_labels(last, label_speed(block['motor_speed']), None)
-
-    def _serialized(self, pub, msg) -> bytes:
-        """Return a message as CDR bytes (some are serialized already)."""
-        if isinstance(msg, bytes):
-            return msg
-        return self._serializers.get(pub, serialize_message)(msg)
+        # the Imu sample at DAQ index i is due with sample i (at i + 1)
+        due = self.pacer.due
+        self.outgoing.send(
+            encoded.imu, due(self.encoder.imu_index.astype(np.int64) + 1),
+            block_msgs, due(last + 1), self.pacer.late_limit, last + 1)
 
     def _publish_labels(self, index: int, motor_speed: float,
                         queue) -> None:
@@ -487,22 +403,6 @@ class SpindleSimNode(Node):
                 self.fault_pub.publish(msg)
             else:
                 queue.append((self.fault_pub, msg))
-
-
-def _imu_send(calls, k: int):
-    """Return a send publishing the ``k``-th Imu message of each sensor."""
-    def send():
-        for publish, msgs in calls:
-            publish(msgs[k])
-    return send
-
-
-def _block_send(pubs):
-    """Return a send publishing ``(publisher, message)`` pairs."""
-    def send():
-        for pub, msg in pubs:
-            pub.publish(msg)
-    return send
 
 
 def main(args=None) -> int:

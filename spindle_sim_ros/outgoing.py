@@ -1,0 +1,236 @@
+# Copyright 2026 spindle_sim_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The node's outgoing messages: an encoded block to the wire (issue 14).
+
+:class:`Outgoing` takes the messages of a block the node has computed and
+encoded, and publishes each at its due wall time (the node's
+:class:`~.pacing.Pacer` says when). One of three paths, chosen once at
+start (:attr:`Outgoing.release_path`):
+
+``'native'``
+    (the default, with a look-ahead) each block becomes one
+    :class:`~.native_release.Batch` of serialized messages, published by
+    the compiled release loop of :mod:`.native_release` without the GIL:
+    each Imu sample at its own time, the block topics at the block's end,
+    after a stall at most 1.5 x the nominal rate (:mod:`.release`).
+``'python'``
+    the fallback when that loop is not available (no numba, no librcl
+    internals, another CDR layout): the same due times, released by the
+    Python thread of :mod:`.publish_schedule`; it says so at start.
+``'none'``
+    ``look_ahead`` 0: every message of a block is published when it is
+    computed (64 Imu messages per sensor at once at the defaults).
+
+No model and no pacing decisions here: the node composes the block's
+messages (:meth:`send` takes them) and owns the schedule's anchor.
+"""
+
+import sys
+from typing import Callable, Dict, List, Sequence, Tuple
+
+import numpy as np
+from rclpy.serialization import serialize_message
+
+from .bag_chunk import CloudCdr
+from .messages import ImuSamples
+from .native_release import build_batch, compile_release, NativeSchedule
+from .private_api import raw_publisher, rcl_publish_serialized, \
+    rcl_publisher_pointer
+from .publish_schedule import PublishSchedule
+
+__all__ = ['Outgoing']
+
+#: s, the GIL switch interval the publishing thread needs (default 5 ms):
+#: it gets the GIL within this while a block is computed (the Python
+#: fallback at each send, the compiled loop between two blocks)
+SWITCH_INTERVAL = 0.0005
+
+
+class Outgoing:
+    """
+    Publish a node's block messages at their due times.
+
+    Parameters
+    ----------
+    pubs : dict
+        Topic name -> rclpy publisher (the rows of :mod:`.interface`).
+    clock : callable
+        The pacer's steady clock, s (the due times are on it).
+    look_ahead : float
+        The node's ``look_ahead``, s; 0 publishes every block at once.
+    imu_raw : bool
+        Whether every Imu encoder passed its CDR layout check (the native
+        path publishes the encoder's bytes).
+    priority : int
+        ``release_priority`` of the compiled loop's thread.
+    on_failure : callable
+        ``on_failure(text)``: a publish failed (the node counts it).
+    warn : callable
+        ``warn(text)``: one line when the fallback is used, and why.
+
+    Attributes
+    ----------
+    release_path : str
+        ``'native'``, ``'python'`` or ``'none'`` (see the module).
+    realtime : bool
+        Whether the publishing thread runs at ``priority`` (SCHED_FIFO).
+    schedule : NativeSchedule or PublishSchedule
+        The publishing thread (``late``, ``late_messages_1ms``,
+        ``take_max_lateness``, ``published_index``, ``tail``).
+
+    """
+
+    def __init__(self, pubs: Dict[str, object], clock: Callable[[], float],
+                 look_ahead: float, imu_raw: bool, priority: int,
+                 on_failure: Callable[[str], None],
+                 warn: Callable[[str], None]):
+        self.pubs = pubs
+        self._on_failure = on_failure
+        # the Imu streams are serialized bytes, 128 messages per block
+        self._raw = {t: raw_publisher(pubs[t]) for t in pubs
+                     if t.startswith('accel/')}
+        # the clouds as CDR bytes for the native path: the bag's packer
+        # (one bytes copy of the data, checked against rclpy once), not
+        # rclpy's element-wise conversion of 90 kB of truth per block
+        self._serializers = {pubs[t]: CloudCdr(serialize_message).serialize
+                             for t in ('vibration', 'truth') if t in pubs}
+        self.release_path = 'none'
+        self.realtime = False
+        if look_ahead <= 0.0:
+            self.schedule = PublishSchedule(clock)
+            return
+        why = None
+        self._pointers = {pub: rcl_publisher_pointer(pub)
+                          for pub in pubs.values()}
+        rcl_publish = rcl_publish_serialized()
+        if rcl_publish is None or None in self._pointers.values():
+            why = 'rclpy or librcl lacks the rcl publisher internals'
+        elif not imu_raw:
+            why = 'the Imu CDR layout check failed'
+        else:
+            try:
+                release = compile_release(rcl_publish)
+            except Exception as err:  # noqa: B902 - fall back, say why
+                why = f'numba: {type(err).__name__}: {err}'
+        if why is None:
+            self.release_path = 'native'
+            self.schedule = NativeSchedule(
+                release, lambda text: on_failure(f'publishing: {text}'),
+                priority)
+        else:
+            warn('Imu samples published from a Python thread, not the '
+                 f'native release loop ({why}): expect late samples')
+            self.release_path = 'python'
+            self.schedule = PublishSchedule(clock, self._send_failed)
+        if sys.getswitchinterval() > SWITCH_INTERVAL:
+            sys.setswitchinterval(SWITCH_INTERVAL)
+        self.schedule.start()
+        #: whether the compiled loop's thread got its real-time priority
+        self.realtime = bool(getattr(self.schedule, 'realtime', False))
+
+    def _send_failed(self, err: Exception) -> None:
+        self._on_failure(f'publishing: {type(err).__name__}: {err}')
+
+    def published_samples(self, computed: int) -> int:
+        """
+        Return the DAQ samples whose messages have all been published.
+
+        ``computed`` (the model's sample index) is the answer without a
+        look-ahead, where a block is published as it is computed.
+        """
+        if self.release_path == 'none':
+            return computed
+        return self.schedule.published_index
+
+    def stop(self) -> None:
+        """Stop the publishing thread (before the publishers go)."""
+        self.schedule.stop()
+
+    def send(self, imu: Sequence[ImuSamples], imu_due: np.ndarray,
+             block_msgs: List[Tuple[object, object]], block_due: float,
+             late_limit: float, end_index: int) -> None:
+        """
+        Queue one block's messages at their due times (with a look-ahead).
+
+        Parameters
+        ----------
+        imu : sequence of ImuSamples
+            Per sensor, one message per Imu sample of the block.
+        imu_due : ndarray
+            Due time of each Imu sample, s (the sensors' k-th together).
+        block_msgs : list of (publisher, message)
+            The per-block messages, in publishing order.
+        block_due : float
+            Their due time, s (the block's last sample).
+        late_limit : float
+            Lateness of the block's last message beyond which it counts
+            as a late publication, s.
+        end_index : int
+            DAQ samples published once the block is out.
+
+        """
+        if self.release_path == 'native':
+            p = self._pointers
+            self.schedule.push(build_batch(
+                [(p[self.pubs[i.topic]], i.messages) for i in imu],
+                np.round(imu_due * 1e9).astype(np.int64),
+                [(p[pub], self._serialized(pub, m)) for pub, m in
+                 block_msgs],
+                round(block_due * 1e9), late_limit, end_index))
+            return
+        sends = []  # (due time, send), in due order
+        calls = [(self._imu_publish(i), i.messages) for i in imu]
+        if calls:
+            for k, at in enumerate(imu_due):
+                sends.append((float(at), _imu_send(calls, k)))
+        sends.append((block_due, _block_send(block_msgs)))
+        self.schedule.push(sends, late_limit, end_index)
+
+    def send_now(self, imu: Sequence[ImuSamples],
+                 block_msgs: List[Tuple[object, object]]) -> None:
+        """Publish a block's messages now (no look-ahead)."""
+        for pub, msg in block_msgs:
+            pub.publish(msg)
+        for samples in imu:
+            publish = self._imu_publish(samples)
+            for m in samples.messages:
+                publish(m)
+
+    def _imu_publish(self, samples: ImuSamples) -> Callable:
+        publish = self._raw.get(samples.topic) if samples.raw else None
+        return publish or self.pubs[samples.topic].publish
+
+    def _serialized(self, pub, msg) -> bytes:
+        """Return a message as CDR bytes (some are serialized already)."""
+        if isinstance(msg, bytes):
+            return msg
+        return self._serializers.get(pub, serialize_message)(msg)
+
+
+def _imu_send(calls, k: int):
+    """Return a send publishing the ``k``-th Imu message of each sensor."""
+    def send():
+        for publish, msgs in calls:
+            publish(msgs[k])
+    return send
+
+
+def _block_send(pubs):
+    """Return a send publishing ``(publisher, message)`` pairs."""
+    def send():
+        for pub, msg in pubs:
+            pub.publish(msg)
+    return send
