@@ -304,9 +304,9 @@ def test_live_and_bag_diagnostics_have_the_same_keys(tmp_path):
 
 def test_the_node_takes_the_raw_publish_fast_path():
     with running({'autostart': False}) as run:
-        assert set(run.node._raw) == {f'accel/{s}'
-                                      for s in interface.SENSOR_NAMES}
-        assert all(p is not None for p in run.node._raw.values())
+        raw = run.node.outgoing._raw
+        assert set(raw) == {f'accel/{s}' for s in interface.SENSOR_NAMES}
+        assert all(p is not None for p in raw.values())
 
 
 # -- floods (issue 12.10, 12.11) ------------------------------------------------
