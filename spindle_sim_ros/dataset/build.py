@@ -46,7 +46,7 @@ import time
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
 from . import manifest
-from .fleet_runner import execute_fleet, FLEET_SIZE, group
+from .fleet_runner import engine_of, execute_fleet, FLEET_SIZE, group
 from .runner import FILES, RECORD
 from .sweep import RunSpec
 
@@ -58,8 +58,16 @@ class DatasetError(RuntimeError):
     """The dataset cannot be built (e.g. another build holds the lock)."""
 
 
-def finished(root: str, spec: RunSpec) -> Optional[Dict[str, Any]]:
-    """Return the record of a finished, up-to-date run, or None."""
+def finished(root: str, spec: RunSpec, engine: Optional[str] = None
+             ) -> Optional[Dict[str, Any]]:
+    """
+    Return the record of a finished, up-to-date run, or None.
+
+    Up to date: ``ok``, the spec's config hash, every file there and, when
+    ``engine`` is given, made by that engine (:func:`.fleet_runner.engine_of`:
+    the fleet and the single-spindle path differ in the last bits, so a
+    build with the other one redoes the run rather than mix them).
+    """
     path = os.path.join(root, 'runs', spec.run_id, RECORD)
     try:
         with open(path, encoding='utf-8') as f:
@@ -68,6 +76,8 @@ def finished(root: str, spec: RunSpec) -> Optional[Dict[str, Any]]:
         return None
     if record.get('status') != 'ok' or \
             record.get('config_hash') != spec.config_hash:
+        return None
+    if engine is not None and record.get('engine', 'single') != engine:
         return None
     for fmt in spec.outputs:
         if not os.path.exists(os.path.join(root, 'runs', spec.run_id,
@@ -135,7 +145,7 @@ def _build(specs, root, workers, scheduler, progress, on_record,
     records: Dict[str, Dict[str, Any]] = {}
     todo = []
     for spec in specs:
-        rec = finished(root, spec)
+        rec = finished(root, spec, engine_of(spec, fleet_size))
         if rec is not None:
             records[spec.run_id] = rec
         else:

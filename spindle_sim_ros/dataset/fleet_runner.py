@@ -64,6 +64,18 @@ def fleet_key(spec: RunSpec):
             spec.options['block_size'], spec.duration, spec.outputs)
 
 
+def engine_of(spec: RunSpec, fleet_size: int) -> str:
+    """
+    Return the engine a build with ``fleet_size`` runs ``spec`` on.
+
+    ``'fleet'`` (the fleet kernel, in a fleet of any size: the same bytes)
+    or ``'single'`` (the single-spindle path: ``fleet_size`` 0, or a run
+    :func:`fleet_key` rejects). The two differ in the last bits.
+    """
+    return 'fleet' if fleet_size > 0 and fleet_key(spec) is not None \
+        else 'single'
+
+
 def group(specs: Sequence[RunSpec], fleet_size: int,
           workers: int = 1) -> List[List[RunSpec]]:
     """

@@ -206,7 +206,7 @@ def base_record(spec: RunSpec) -> Dict[str, Any]:
     """Return the fields of a run's record known before it runs."""
     record = {'run_id': spec.run_id, 'index': spec.index,
               'seed': spec.seed, 'config_hash': spec.config_hash,
-              'duration_s': spec.duration,
+              'engine': 'single', 'duration_s': spec.duration,
               'scenario': spec.scenario_source if spec.scenario else ''}
     for key, value in spec.values.items():
         record[f'swept.{key}'] = value

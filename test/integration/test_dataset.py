@@ -207,6 +207,22 @@ def test_build_writes_the_manifest_resumes_and_redoes_broken_runs(tmp_path):
     assert build(changed, root, workers=1, progress=False)['ran'] == 4
 
 
+def test_a_build_on_the_other_engine_redoes_the_runs(tmp_path):
+    # the fleet kernel and the single-spindle path differ in the last
+    # bits: a resume with --fleet-size 0 after a fleet build must not mix
+    # the two in one dataset, it redoes the runs (and keeps them after)
+    root = str(tmp_path / 'ds')
+    runs = expand(dict(SMALL, grid={'fault': SMALL['grid']['fault']}))
+    first = build(runs, root, workers=1, progress=False)
+    assert (first['ran'], first['skipped']) == (2, 0)
+    assert {r['engine'] for r in read_manifest(root)} == {'fleet'}
+    single = build(runs, root, workers=1, progress=False, fleet_size=0)
+    assert (single['ran'], single['skipped']) == (2, 0)
+    assert {r['engine'] for r in read_manifest(root)} == {'single'}
+    again = build(runs, root, workers=1, progress=False, fleet_size=0)
+    assert (again['ran'], again['skipped']) == (0, 2)
+
+
 def test_the_same_sweep_gives_the_same_bytes_in_every_format(tmp_path):
     doc = dict(SMALL, outputs=['mcap', 'parquet', 'mat'],
                mcap={'compression': 'zstd'})
