@@ -114,3 +114,22 @@ def test_reset_is_a_new_initial_state():
     first = model.advance(model.initial_state(), 500)
     again = model.advance(model.initial_state(), 500)
     np.testing.assert_array_equal(first.data, again.data)
+
+
+@pytest.mark.parametrize('faulty', [False, True])
+def test_warm_up_changes_no_model_and_no_state(faulty):
+    # the node calls it at start: it must leave the run bit for bit as
+    # it would be without it (a scratch state, both kernel variants)
+    config = SpindleConfig().replace(**{'fault.gear_kind': 'crack',
+                                        'fault.gear_severity': 0.3}) \
+        if faulty else SpindleConfig()
+    plain, warmed = SpindleModel(config), SpindleModel(config)
+    a = plain.initial_state(Commands())
+    b = warmed.initial_state(Commands())
+    warmed.warm_up()
+    for _ in range(3):
+        np.testing.assert_array_equal(
+            plain.advance(a, 512, Commands()).data,
+            warmed.advance(b, 512, Commands()).data)
+    np.testing.assert_array_equal(a.x, b.x)
+    assert a.sample_index == b.sample_index == 1536
