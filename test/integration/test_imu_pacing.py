@@ -220,51 +220,21 @@ def test_the_other_publishing_paths_keep_every_stream_whole(path,
     # the Python fallback (no librcl internals: forced here) and
     # look_ahead 0 (each block published when computed) publish every
     # Imu sample and block once, in order, as the native path does
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.parameter import Parameter
-    from sensor_msgs.msg import Imu, PointCloud2
     from spindle_sim_ros import outgoing
-    from spindle_sim_ros.node import SpindleSimNode
-    overrides = [Parameter('status_period', value=0.0),
-                 Parameter('real_time_factor', value=2.0)]
+    from test_node_shell import running, stamp_ns
+    overrides = {'real_time_factor': 2.0}
     if path == 'python':
         monkeypatch.setattr(outgoing, 'rcl_publish_serialized', lambda: None)
     else:
-        overrides.append(Parameter('look_ahead', value=0.0))
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = SpindleSimNode(context=context, parameter_overrides=overrides)
-    probe = rclpy.create_node('path_probe', context=context)
-    imu, blocks = [], []
-    probe.create_subscription(
-        Imu, 'accel/rb1', lambda m: imu.append(
-            round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)
-                  * RATE)), 10000)
-    probe.create_subscription(
-        PointCloud2, 'vibration', lambda m: blocks.append(
-            (round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)
-                   * RATE), m.width)), 100)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    executor.add_node(probe)
-    try:
-        end = time.monotonic() + 60.0
-        step = round(RATE / SpindleConfig().sensor.imu_rate_hz)
-        want = 40 * NODE.block_size // step  # 40 blocks' Imu samples
-        while time.monotonic() < end and (len(blocks) < 40 or
-                                          len(imu) < want):
-            executor.spin_once(timeout_sec=0.01)
-        used = node.release_path
-    finally:
-        executor.shutdown()
-        probe.destroy_node()
-        node.destroy_node()
-        rclpy.shutdown(context=context)
-    assert used == path
-    assert len(blocks) >= 40, len(blocks)
-    starts = np.array([s for s, _ in blocks])
-    # every block once, in order, each starting where the last ended
-    assert np.all(np.diff(starts) == NODE.block_size), starts
-    assert len(imu) >= want, len(imu)
+        overrides['look_ahead'] = 0.0
+    step = round(RATE / DEFAULTS.sensor.imu_rate_hz)
+    want = 40 * NODE.block_size // step  # 40 blocks' Imu samples
+    with running(overrides, topics=('truth', 'accel/rb1')) as run:
+        run.spin(lambda: len(run.got['truth']) >= 40 and
+                 len(run.got['accel/rb1']) >= want)
+        assert run.node.release_path == path
+        # every truth block once, in order, from sample 0
+        assert run.assert_contiguous() >= 40 * NODE.block_size
+        imu = [round(stamp_ns(m.header.stamp) * RATE / 1e9)
+               for m in run.got['accel/rb1']]
     assert np.all(np.diff(imu) == step), np.unique(np.diff(imu))
