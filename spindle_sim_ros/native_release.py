@@ -118,11 +118,13 @@ class Batch:
     rows : ndarray of int64, shape (n, 3)
         ``(due_ns, publisher, message struct)`` in due order.
     ends : ndarray of int
-        Row indices counted as late publications (the block's end).
+        Row indices counted as late publications (the block's end; none
+        in a batch of Imu rows only).
     late_limit : float
         Lateness of an end row beyond which it is late, s.
-    end_index : int
-        DAQ samples published once the batch is done.
+    end_index : int or None
+        DAQ samples published once the batch is done (None: the batch
+        completes no block).
     keep : tuple
         Buffers the rows point into (referenced until the batch is done).
 
@@ -131,14 +133,14 @@ class Batch:
     rows: np.ndarray
     ends: np.ndarray
     late_limit: float
-    end_index: int
+    end_index: Optional[int]
     keep: tuple
 
 
 def build_batch(imu: Sequence[Tuple[int, Sequence[bytes]]],
                 imu_due_ns: np.ndarray,
                 block: Sequence[Tuple[int, bytes]], block_due_ns: int,
-                late_limit: float, end_index: int) -> Batch:
+                late_limit: float, end_index: Optional[int]) -> Batch:
     """
     Return the batch of one block.
 
@@ -152,7 +154,7 @@ def build_batch(imu: Sequence[Tuple[int, Sequence[bytes]]],
         together.
     block : sequence of (publisher, payload)
         The per-block messages (the block's last row is the one counted
-        late).
+        late); may be empty (Imu rows only).
     block_due_ns : int
         Due time of the per-block messages, ns.
     late_limit, end_index
@@ -186,8 +188,8 @@ def build_batch(imu: Sequence[Tuple[int, Sequence[bytes]]],
     rows[:, 1] = np.concatenate(pubs)[order]
     rows[:, 2] = (structs.ctypes.data
                   + STRUCT_WORDS * 8 * order).astype(np.int64)
-    return Batch(rows, np.array([len(rows) - 1]), late_limit, end_index,
-                 (buffer, structs))
+    ends = np.array([len(rows) - 1] if len(block) else [], np.int64)
+    return Batch(rows, ends, late_limit, end_index, (buffer, structs))
 
 
 def _fine_timer_slack() -> None:
@@ -303,7 +305,7 @@ class NativeSchedule:
         ends = batch.ends[batch.ends < done]
         self.late += int(np.count_nonzero(
             lateness[ends] > batch.late_limit * 1e9))
-        if done == len(batch.rows):
+        if done == len(batch.rows) and batch.end_index is not None:
             self.published_index = batch.end_index
         failed = int(self._carry[ERRORS]) - errors
         if failed and self.on_error is not None:

@@ -228,7 +228,7 @@ class SpindleSimNode(Node):
             # the new pace starts where the queued blocks end
             self.pacer.set_real_time_factor(params.real_time_factor,
                                             self.state.sample_index,
-                                            self.schedule.tail)
+                                            self.outgoing.tail)
             self._start_timer()
         if params.status_period != old.status_period:
             self.reporter.restart_status()

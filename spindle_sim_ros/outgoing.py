@@ -109,6 +109,9 @@ class Outgoing:
                              for t in ('vibration', 'truth') if t in pubs}
         self.release_path = 'none'
         self.realtime = False
+        # the last block's own topics, queued with the next block's Imu
+        # samples (see send): (messages, due s, late limit s, end index)
+        self._held = None
         if look_ahead <= 0.0:
             self.schedule = PublishSchedule(clock)
             return
@@ -165,6 +168,16 @@ class Outgoing:
         """
         Queue one block's messages at their due times (with a look-ahead).
 
+        The block's own topics are held back and queued with the next
+        block's Imu samples, in due order: the Imu decimation filter
+        delays each sample by ``Decimator.delay`` (about 9 ms at the
+        defaults), so the samples due in the last 9 ms of a block come
+        with the *next* block's encoding. Queued after this block's topics
+        (due at its end) they left in a burst of ~14 per sensor each
+        block, which a depth-10 sensor-data reader loses in part (11 % of
+        the samples, doc/pacing.md); merged, every row leaves at its own
+        due time and the release order is the due order.
+
         Parameters
         ----------
         imu : sequence of ImuSamples
@@ -182,22 +195,54 @@ class Outgoing:
             DAQ samples published once the block is out.
 
         """
-        if self.release_path == 'native':
+        native = self.release_path == 'native'
+        if native:
             p = self._pointers
-            self.schedule.push(build_batch(
-                [(p[self.pubs[i.topic]], i.messages) for i in imu],
-                np.round(imu_due * 1e9).astype(np.int64),
-                [(p[pub], self._serialized(pub, m)) for pub, m in
-                 block_msgs],
-                round(block_due * 1e9), late_limit, end_index))
-            return
+            block_msgs = [(p[pub], self._serialized(pub, m))
+                          for pub, m in block_msgs]
+        held, self._held = self._held, (block_msgs, block_due, late_limit,
+                                        end_index)
+        # the Imu samples due up to the held block's end go before it
+        split = 0 if held is None else \
+            int(np.searchsorted(imu_due, held[1], side='right'))
+        parts = [(slice(0, split), held), (slice(split, None), None)]
+        for rows, block in parts:
+            if block is None and rows.start == rows.stop:
+                continue
+            if native:
+                self._push_native(imu, imu_due, rows, block)
+            else:
+                self._push_python(imu, imu_due, rows, block)
+
+    @property
+    def tail(self) -> float:
+        """Due time of the last message computed, s (-inf if none yet)."""
+        held = self._held[1] if self._held is not None else float('-inf')
+        return max(self.schedule.tail, held)
+
+    def _push_native(self, imu, imu_due, rows: slice, block) -> None:
+        p = self._pointers
+        msgs, due, limit, end = block if block is not None else \
+            ([], 0.0, float('inf'), None)
+        batch = build_batch(
+            [(p[self.pubs[i.topic]], i.messages[rows]) for i in imu],
+            np.round(imu_due[rows] * 1e9).astype(np.int64), msgs,
+            round(due * 1e9), limit, end)
+        if len(batch.rows):
+            self.schedule.push(batch)
+
+    def _push_python(self, imu, imu_due, rows: slice, block) -> None:
         sends = []  # (due time, send), in due order
         calls = [(self._imu_publish(i), i.messages) for i in imu]
         if calls:
-            for k, at in enumerate(imu_due):
-                sends.append((float(at), _imu_send(calls, k)))
-        sends.append((block_due, _block_send(block_msgs)))
-        self.schedule.push(sends, late_limit, end_index)
+            for k in range(*rows.indices(len(imu_due))):
+                sends.append((float(imu_due[k]), _imu_send(calls, k)))
+        if block is None:
+            self.schedule.push(sends)
+            return
+        msgs, due, limit, end = block
+        sends.append((due, _block_send(msgs)))
+        self.schedule.push(sends, limit, end)
 
     def send_now(self, imu: Sequence[ImuSamples],
                  block_msgs: List[Tuple[object, object]]) -> None:

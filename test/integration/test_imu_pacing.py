@@ -85,14 +85,17 @@ def test_sensor_data_subscriber_receives_the_imu_samples(start_sim,
                    'vibration blocks')
     stamps, arrivals = _sensor_data_window(probe, WINDOW)
     fraction, burst = _figures(stamps, arrivals)
-    # issue 14's goal is >= 0.99 (bench/bench_imu.py measures it); on the
-    # shared 2-core machine the subscriber (a Python process) waits for a
-    # core under load: 0.90 at load average 5.5 with the native release
-    # loop (doc/pacing.md). Asserted: well above what the block bursts
-    # allow, 0.17 here with look_ahead 0 (the 64 messages of a block in
-    # one burst: a depth-10 reader keeps about 10 of them)
+    # issue 14's goal: >= 0.99 at depth 10 (bench/bench_imu.py: 1.000 quiet,
+    # 0.999 with a busy loop on the other core). This reader is stricter:
+    # rclpy's qos_profile_sensor_data keeps 5, and the probe decodes the
+    # vibration clouds in the same executor: 0.96-0.99 in three runs.
+    # Asserted 0.93 (rel margin ~3 % under the worst run): the block
+    # topics queued between a block's Imu samples and the 14 per sensor
+    # the decimation filter delays into the next block (a burst of 28
+    # messages every 40 ms) gave 0.81-0.82 here; look_ahead 0 (64 at
+    # once) gives 0.17
     sim.stop()  # SIGINT: its participant leaves (a kill lingers in DDS)
-    assert fraction >= 0.5, (fraction, burst)
+    assert fraction >= 0.93, (fraction, burst)
 
 
 def test_streams_stay_contiguous_when_published_per_sample(start_sim,

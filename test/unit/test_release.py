@@ -197,3 +197,21 @@ def test_the_schedule_counts_late_block_ends_and_published_samples():
     assert (sched.late, sched.published_index) == (1, 2048)
     assert sched.take_max_lateness() == pytest.approx(0.03)
     assert sched.rows == 6 and sched.late_messages_1ms == 3
+
+
+def test_a_batch_of_imu_rows_only_counts_no_end_nor_samples():
+    # the Imu samples the decimation filter delays past a block's end
+    # leave in a batch of their own (outgoing.Outgoing.send)
+    batch = build_batch([(11, [b'a0', b'a1'])], np.array([100, 200]), [],
+                        0, float('inf'), None)
+    assert batch.rows[:, 0].tolist() == [100, 200]
+    assert batch.ends.tolist() == [] and batch.end_index is None
+
+    def release(rows, lateness, carry, stop, ctx):
+        lateness[:] = 30 * MS
+        return len(rows)
+    sched = NativeSchedule(release)
+    sched.published_index = 1024
+    sched.run(batch)
+    assert (sched.late, sched.published_index) == (0, 1024)
+    assert sched.late_messages_1ms == 2
