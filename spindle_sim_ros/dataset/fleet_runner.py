@@ -37,10 +37,15 @@ from .sweep import RunSpec
 
 #: spindles per fleet by default: two 8-lane chunks of the kernel
 FLEET_SIZE = 16
-#: samples per fleet step without a bag (a whole number of the sweep's
-#: blocks): fewer, larger numpy calls in the sensor stage and the sinks;
-#: the labels still see the sweep's blocks, and the files are the same
-INTERNAL_BLOCK = 8192
+#: lanes x samples per fleet step without a bag (a step is a whole number
+#: of the sweep's blocks, at least one): fewer, larger numpy calls in the
+#: sensor stage and the sinks, while the kernel's output (19 float64
+#: signals per lane and sample, 5 MB at this size) stays in cache. The
+#: kernel alone, 16 lanes (2026-12-16, quiet): 172 spindle-seconds per CPU
+#: second at 1024 samples, 179 at 2048, 141 at 4096, 112 at 8192 (the old
+#: fixed step); 8 lanes peak at 4096 (186), 32 at 1024 (175). The labels
+#: still see the sweep's blocks, and the files are the same
+INTERNAL_SAMPLES = 32768
 
 
 def fleet_key(spec: RunSpec):
@@ -146,7 +151,7 @@ def execute_fleet(specs: Sequence[RunSpec], root: str,
     block = specs[0].options['block_size']
     # the bag's messages are the sweep's blocks; other outputs take any
     step = block if 'mcap' in specs[0].outputs else \
-        block * max(1, INTERNAL_BLOCK // block)
+        block * max(1, INTERNAL_SAMPLES // (block * len(live) or 1))
     done = 0
     engine = Fleet([ln['model'] for ln in live]) if live else None
     while live and done < total:

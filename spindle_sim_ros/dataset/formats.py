@@ -182,10 +182,13 @@ class ParquetSink(_Columns):
                                            default=str)})
         # no dictionary encoding: float signals have few repeated values,
         # and trying it cost 8x the write time (0.59 s against 0.07 s for
-        # 3 s of samples) for a larger file
+        # 3 s of samples) for a larger file. Min/max statistics only for
+        # t (a reader selects row groups by time): for all 30 columns they
+        # cost 22 % of the write (snappy, 2^18 rows: 44 ms against 35 ms)
         self.writer = pq.ParquetWriter(path, self.schema,
                                        compression=compression,
-                                       use_dictionary=False)
+                                       use_dictionary=False,
+                                       write_statistics=['t'])
         self.labels: List[Any] = []
 
     def _emit(self, columns: List[np.ndarray]) -> None:

@@ -97,6 +97,22 @@ def test_parquet_has_one_column_per_signal_with_units_and_config(dataset):
                                atol=0.5)  # a few sigma of 1e-3*sqrt(12800)
 
 
+def test_parquet_row_groups_have_time_statistics_only(dataset):
+    import pyarrow.parquet as pq
+    root, _, row = dataset
+    meta = pq.ParquetFile(os.path.join(root, row['path.parquet'])).metadata
+    group = meta.row_group(0)
+    stats = {group.column(k).path_in_schema: group.column(k).statistics
+             for k in range(group.num_columns)}
+    # t's min and max select row groups by time; the signals have none
+    # (22 % of the write time for all 30 columns, formats.ParquetSink)
+    assert stats['t'].min == 0.0
+    assert stats['t'].max == pytest.approx((int(0.3 * 25600) - 1) / 25600.0,
+                                           abs=1e-12)
+    assert all(v is None or not v.has_min_max
+               for k, v in stats.items() if k != 't')
+
+
 def test_the_bag_parquet_and_mat_carry_the_same_samples(dataset):
     root, _, row = dataset
     cols, _, _ = read_parquet(os.path.join(root, row['path.parquet']))
