@@ -119,9 +119,13 @@ class SpindleSimNode(Node):
         else:
             self.commands = Commands(motor_on=self.params.autostart)
             self.state = self.model.initial_state(self.commands)
+        # a block's first Imu samples leave before it starts: the filter
+        # delays those due in the last ~9 ms of a block into the next one
+        decimator = self.encoder.decimator
         self.pacer = Pacer(rate, self.params.block_size,
                            self.params.real_time_factor, self.params.max_lag,
-                           look_ahead=self.params.look_ahead)
+                           look_ahead=self.params.look_ahead,
+                           lead=decimator.delay + decimator.factor)
         self.telemetry = Telemetry(
             rate_hz=rate, imu_rate_hz=self.config.sensor.imu_rate_hz,
             gear_teeth=self.config.gear.z1,

@@ -67,7 +67,11 @@ class NodeParams:
         'at its last sample; after a stall at most 1.5 x the nominal '
         'rate), so a stall of the computation up to this long costs no '
         'late publication; commands and parameter changes take effect at '
-        'most look_ahead + one block after they arrive. 0: each block is '
+        'most look_ahead + one block after they arrive (three blocks at a '
+        'real_time_factor slow enough that this is longer: a block is '
+        'computed before its first Imu sample is due, which the '
+        'anti-alias filter puts ~9 ms of simulated time before the block). '
+        '0: each block is '
         'computed when due and all its messages are published at once '
         '(64 Imu messages per sensor)', 0.0, 1.0)
     release_priority: int = spec(

@@ -21,8 +21,9 @@ real_time_factor)``. A timer tick asks :meth:`Pacer.next_block` what to do
 with the next block, again and again, until it answers ``WAIT`` or the tick
 has spent its budget (:meth:`Pacer.over_budget`):
 
-- ``WAIT``: the next block is not due yet (more than half a block early:
-  timer jitter then neither skips nor doubles ticks);
+- ``WAIT``: the next block is not due yet (more than :attr:`Pacer.ahead`
+  early: half a block without a look-ahead, so timer jitter neither skips
+  nor doubles ticks);
 - ``RUN``: run it now; a block later than its tick's normal batch allows
   by more than one block period (at least :data:`LATE_MIN`) is counted as
   an overrun;
@@ -86,6 +87,11 @@ class Pacer:
         computed when due). Its messages are published when due (by
         :class:`~.publish_schedule.PublishSchedule`); lateness, overruns
         and the lag stay measured against the due time.
+    lead : int, optional
+        Samples by which a block's earliest message precedes its first
+        sample (with a look-ahead): the Imu samples the decimation filter
+        delays into the next block (``Decimator.delay`` and one output
+        step). See :attr:`ahead`.
 
     Attributes
     ----------
@@ -101,8 +107,9 @@ class Pacer:
     def __init__(self, rate_hz: float, block_size: int,
                  real_time_factor: float, max_lag: float,
                  clock: Callable[[], float] = time.monotonic,
-                 look_ahead: float = 0.0):
+                 look_ahead: float = 0.0, lead: int = 0):
         self.look_ahead = float(look_ahead)
+        self.lead = int(lead)
         self.rate_hz = float(rate_hz)
         self.block_size = int(block_size)
         self.real_time_factor = float(real_time_factor)
@@ -121,6 +128,30 @@ class Pacer:
     def block_period(self) -> float:
         """Wall time of one block at the requested pace, s."""
         return self.block_size / (self.rate_hz * self.real_time_factor)
+
+    @property
+    def ahead(self) -> float:
+        """
+        How long before its due time (its last sample) a block is run, s.
+
+        Without a look-ahead half a block (timer jitter neither skips nor
+        doubles ticks). With one, the larger of ``look_ahead`` + half a
+        block and what keeps the block's earliest message on time:
+        it is due ``block + lead`` samples before the block's end, the
+        tick that runs the block comes up to one tick period after the
+        block becomes due to run, and :data:`LATE_MIN` is left for the
+        computation (so ``2 blocks + lead`` + :data:`LATE_MIN`). At the
+        defaults the first (0.12 s against 0.11 s); at a slow
+        ``real_time_factor`` the second (0.1: 0.92 s against 0.3 s, which
+        left every block's first Imu samples ~0.2 s late and counted
+        each block as an overrun).
+        """
+        half = 0.5 * self.block_period
+        if not self.look_ahead:
+            return half
+        lead = self.lead / (self.rate_hz * self.real_time_factor)
+        return max(self.look_ahead + half,
+                   self.block_period + self.tick_period + lead + LATE_MIN)
 
     @property
     def tick_period(self) -> float:
@@ -211,7 +242,7 @@ class Pacer:
         block period later, as at start).
         """
         lateness = self.lateness(index)
-        if lateness + self.look_ahead < -0.5 * self.block_period:
+        if lateness < -self.ahead:
             return WAIT
         if lateness > self.max_lag:
             self.resyncs += 1

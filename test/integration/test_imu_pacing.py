@@ -114,6 +114,27 @@ def test_streams_stay_contiguous_when_published_per_sample(start_sim,
     assert summary['messages']['vibration'] >= 3 / BLOCK_S, summary
 
 
+def test_a_slow_pace_publishes_every_block_on_time(start_sim, make_probe):
+    # real_time_factor 0.1: a block lasts 0.4 s. Run look_ahead + half a
+    # block before its end (the rule before Pacer.ahead), a block's first
+    # Imu samples (due 97 ms before its start: the decimation filter's
+    # lead) left ~0.2 s late and every block counted as an overrun
+    # (diagnostics: max_lateness_ms 487, overruns = blocks)
+    probe = make_probe(topics=['vibration', 'accel/rb1', 'diagnostics'])
+    sim = start_sim(*ARGS, '-p', 'real_time_factor:=0.1')
+    probe.wait_for(lambda: probe.counts['vibration'] >= 3, 120.0,
+                   'vibration blocks')
+    probe.spin(5.0)
+    values = probe.last_diagnostics()
+    lost = probe.lost()
+    sim.stop()  # SIGINT: its participant leaves (a kill lingers in DDS)
+    assert int(values['overruns']) == 0, values
+    # a row within tens of ms of its due time (0.4-2.3 ms measured; a
+    # late block's first samples were ~200 ms late)
+    assert float(values['max_lateness_ms']) < 50.0, values
+    assert lost == 0, probe.summary()
+
+
 def _first_step(probe, since):
     """
     Return the due-time bound of the first load torque step after ``since``.

@@ -158,3 +158,53 @@ def test_real_time_factor_change_restarts_the_schedule():
     assert p.lag(0) == 0.0
     assert p.tick_period == MIN_TICK
     assert p.blocks_per_tick == 5
+
+
+@pytest.mark.parametrize('rtf', [2.0, 1.0, 0.5, 0.1, 0.01])
+def test_a_block_is_run_before_its_earliest_message_is_due(rtf):
+    # with a look-ahead a block's first Imu samples (those the decimation
+    # filter delayed past the previous block, ~9 ms) are due `lead`
+    # samples before its start: the tick that runs it must come before
+    # them by LATE_MIN. At 0.1 the old rule (look_ahead + half a block
+    # ahead of the block's end) ran it 0.2 s after its first sample was
+    # due: every block's first samples late, every block an overrun
+    lead, block, rate = 249, 1024, 25600.0
+    clock = FakeClock()
+    p = Pacer(rate, block, rtf, 10.0, clock=clock, look_ahead=0.1,
+              lead=lead)
+    for phase in (0.0, 0.3, 0.7):
+        clock.t = 100.0 + 7.0 * p.tick_period  # a tick at any phase
+        p._anchor = None
+        index = 0
+        p.begin_tick(index)
+        clock.t += phase * p.tick_period
+        runs = []
+        for _ in range(40):
+            p.begin_tick(index)
+            while p.next_block(index) == RUN:
+                runs.append((clock.t, index))
+                index += block
+            clock.t += p.tick_period
+        assert len(runs) >= 30
+        # from the second tick on: the first runs every block due within
+        # `ahead` of the anchor at once (start-up, as the node's first)
+        first = runs[0][0]
+        for t, start in [r for r in runs if r[0] > first]:
+            earliest = p.due(start - lead)
+            assert t <= earliest - LATE_MIN + 1e-9, (rtf, phase, start)
+        assert p.overruns == 0
+
+
+def test_the_look_ahead_sets_how_far_ahead_at_the_defaults():
+    # at real time the look-ahead covers the filter's lead: the run time
+    # (and so the command latency) is what it was, look_ahead + half a
+    # block before the block's end
+    clock = FakeClock()
+    p = Pacer(25600.0, 1024, 1.0, 10.0, clock=clock, look_ahead=0.1,
+              lead=249)
+    assert p.ahead == pytest.approx(0.1 + 0.02, rel=1e-12)
+    assert pacer()[0].ahead == pytest.approx(0.02, rel=1e-12)
+    # at 0.1 two blocks, the lead and LATE_MIN
+    p.set_real_time_factor(0.1, 0)
+    assert p.ahead == pytest.approx(0.8 + 249 / 2560.0 + LATE_MIN,
+                                    rel=1e-12)
