@@ -27,9 +27,10 @@ Engines:
   ``spawn``), ``workers`` of them; a pool broken by a dead worker is
   replaced and its unfinished runs resubmitted (at most
   :data:`ATTEMPTS` times each); ``workers=1`` runs in this process;
-- a Dask distributed cluster (``scheduler`` address): one task per run,
-  keyed by run id and config hash; the scheduler reruns the tasks of a
-  lost worker (its ``allowed-failures``), and ``retries`` covers
+- a Dask distributed cluster (``scheduler`` address): one task per fleet
+  (:func:`dask_fleets`: at least two per worker the cluster has), keyed
+  by its runs' ids and config hashes; the scheduler reruns the tasks of
+  a lost worker (its ``allowed-failures``), and ``retries`` covers
   exceptions. The workers need this package and the dataset directory on
   a shared filesystem.
 
@@ -172,8 +173,7 @@ def _build(specs, root, workers, scheduler, progress, on_record,
         if not todo:
             pass
         elif scheduler is not None:
-            _run_dask(group(todo, fleet_size, len(todo)), root, scheduler,
-                      done, fleet_size > 0)
+            _run_dask(todo, root, scheduler, done, fleet_size)
         elif n_workers == 1 or len(todo) == 1:
             for fleet in group(todo, fleet_size):
                 for rec in execute_fleet(fleet, root, fleet_size > 0):
@@ -248,17 +248,44 @@ def _lost(spec, why):
     return rec
 
 
-def _run_dask(fleets: List[List[RunSpec]], root: str, scheduler, done,
-              fleet: bool) -> None:
+#: Dask tasks per worker of the cluster, at least: a lost worker loses at
+#: most one fleet in flight, and the scheduler can balance the rest
+TASKS_PER_WORKER = 2
+
+
+def dask_fleets(specs: Sequence[RunSpec], fleet_size: int,
+                n_workers: int) -> List[List[RunSpec]]:
+    """
+    Return the fleets a Dask build submits, one task each.
+
+    As the local engine's (:func:`.fleet_runner.group`), with at least
+    :data:`TASKS_PER_WORKER` fleets per worker. Until 2026-12-16 every
+    run was its own task, a fleet of one, which costs the fleet kernel
+    as much as eight lanes (it steps 8 at a time): ~20 spindle-seconds
+    per CPU second against 110-180 for a fleet of 8-16.
+    """
+    return group(specs, fleet_size,
+                 max(1, TASKS_PER_WORKER * max(1, int(n_workers))))
+
+
+def fleet_key(fleet: Sequence[RunSpec]) -> str:
+    """Return a fleet's Dask task key: its runs and their config hashes."""
+    import hashlib
+    digest = hashlib.sha1('\n'.join(
+        f'{s.run_id} {s.config_hash}' for s in fleet).encode()).hexdigest()
+    return f'fleet-{fleet[0].run_id}-{len(fleet)}-{digest[:12]}'
+
+
+def _run_dask(todo: List[RunSpec], root: str, scheduler, done,
+              fleet_size: int) -> None:
     from distributed import as_completed, Client
     own = not isinstance(scheduler, Client)
     client = Client(scheduler) if own else scheduler
     try:
-        # one task per run (group() gets as many workers as runs): the
-        # scheduler balances them, and a lost worker loses one run
-        futures = [client.submit(execute_fleet, f, root, fleet, pure=False,
-                                 key=f'run-{f[0].run_id}-'
-                                 f'{f[0].config_hash[:12]}', retries=2)
+        n_workers = len(client.scheduler_info().get('workers', {}))
+        fleets = dask_fleets(todo, fleet_size, n_workers)
+        futures = [client.submit(execute_fleet, f, root, fleet_size > 0,
+                                 pure=False, key=fleet_key(f), retries=2)
                    for f in fleets]
         by_key = {f.key: s for f, s in zip(futures, fleets)}
         for fut in as_completed(futures):

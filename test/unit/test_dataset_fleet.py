@@ -30,7 +30,7 @@ import os
 
 import numpy as np
 import pytest
-from spindle_sim_ros.dataset.build import build
+from spindle_sim_ros.dataset.build import build, dask_fleets, fleet_key
 from spindle_sim_ros.dataset.fleet_runner import group
 from spindle_sim_ros.dataset.formats import read_parquet
 from spindle_sim_ros.dataset.sweep import expand
@@ -104,6 +104,27 @@ def test_runs_are_grouped_by_what_a_fleet_shares():
     assert sorted(s.run_id for f in fleets for s in f) == \
         sorted(s.run_id for s in specs)
     assert all(len(f) == 1 for f in group(specs, 0))
+
+
+def test_a_dask_build_submits_fleets_not_single_runs():
+    # one task per run made every task a fleet of one, which costs the
+    # fleet kernel eight lanes: now fleets, at least two per worker
+    specs = expand(dict(DOC, seeds=30))
+    n = len(specs)
+    fleets = dask_fleets(specs, 16, n_workers=2)
+    assert len(fleets) == max(4, -(-n // 16)) and \
+        max(len(f) for f in fleets) - min(len(f) for f in fleets) <= 1
+    assert sorted(s.run_id for f in fleets for s in f) == \
+        sorted(s.run_id for s in specs)
+    assert len(dask_fleets(specs[:3], 16, n_workers=4)) == 3
+    assert all(len(f) == 1 for f in dask_fleets(specs, 0, n_workers=2))
+    # no workers yet (a cluster still starting): as for one
+    assert len(dask_fleets(specs, 16, n_workers=0)) == len(
+        dask_fleets(specs, 16, n_workers=1))
+    # a task key names its runs: distinct per fleet, the same on a rerun
+    keys = [fleet_key(f) for f in fleets]
+    assert len(set(keys)) == len(keys)
+    assert keys == [fleet_key(f) for f in dask_fleets(specs, 16, 2)]
 
 
 def test_a_runs_files_are_the_same_bytes_in_any_fleet(builds):
