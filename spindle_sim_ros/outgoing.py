@@ -202,17 +202,13 @@ class Outgoing:
                           for pub, m in block_msgs]
         held, self._held = self._held, (block_msgs, block_due, late_limit,
                                         end_index)
-        # the Imu samples due up to the held block's end go before it
-        split = 0 if held is None else \
-            int(np.searchsorted(imu_due, held[1], side='right'))
-        parts = [(slice(0, split), held), (slice(split, None), None)]
-        for rows, block in parts:
-            if block is None and rows.start == rows.stop:
-                continue
-            if native:
-                self._push_native(imu, imu_due, rows, block)
-            else:
-                self._push_python(imu, imu_due, rows, block)
+        push = self._push_native if native else self._push_python
+        split = 0
+        if held is not None:
+            # the Imu samples due up to the held block's end, then it
+            split = int(np.searchsorted(imu_due, held[1], side='right'))
+            push(imu, imu_due, slice(0, split), held)
+        push(imu, imu_due, slice(split, None), None)
 
     @property
     def tail(self) -> float:
@@ -238,7 +234,8 @@ class Outgoing:
             for k in range(*rows.indices(len(imu_due))):
                 sends.append((float(imu_due[k]), _imu_send(calls, k)))
         if block is None:
-            self.schedule.push(sends)
+            if sends:
+                self.schedule.push(sends)
             return
         msgs, due, limit, end = block
         sends.append((due, _block_send(msgs)))

@@ -264,11 +264,10 @@ def dask_fleets(specs: Sequence[RunSpec], fleet_size: int,
     as much as eight lanes (it steps 8 at a time): ~20 spindle-seconds
     per CPU second against 110-180 for a fleet of 8-16.
     """
-    return group(specs, fleet_size,
-                 max(1, TASKS_PER_WORKER * max(1, int(n_workers))))
+    return group(specs, fleet_size, TASKS_PER_WORKER * max(1, n_workers))
 
 
-def fleet_key(fleet: Sequence[RunSpec]) -> str:
+def task_key(fleet: Sequence[RunSpec]) -> str:
     """Return a fleet's Dask task key: its runs and their config hashes."""
     import hashlib
     digest = hashlib.sha1('\n'.join(
@@ -285,7 +284,7 @@ def _run_dask(todo: List[RunSpec], root: str, scheduler, done,
         n_workers = len(client.scheduler_info().get('workers', {}))
         fleets = dask_fleets(todo, fleet_size, n_workers)
         futures = [client.submit(execute_fleet, f, root, fleet_size > 0,
-                                 pure=False, key=fleet_key(f), retries=2)
+                                 pure=False, key=task_key(f), retries=2)
                    for f in fleets]
         by_key = {f.key: s for f, s in zip(futures, fleets)}
         for fut in as_completed(futures):

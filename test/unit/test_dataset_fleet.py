@@ -30,7 +30,7 @@ import os
 
 import numpy as np
 import pytest
-from spindle_sim_ros.dataset.build import build, dask_fleets, fleet_key
+from spindle_sim_ros.dataset.build import build, dask_fleets, task_key
 from spindle_sim_ros.dataset.fleet_runner import group
 from spindle_sim_ros.dataset.formats import read_parquet
 from spindle_sim_ros.dataset.sweep import expand
@@ -122,9 +122,9 @@ def test_a_dask_build_submits_fleets_not_single_runs():
     assert len(dask_fleets(specs, 16, n_workers=0)) == len(
         dask_fleets(specs, 16, n_workers=1))
     # a task key names its runs: distinct per fleet, the same on a rerun
-    keys = [fleet_key(f) for f in fleets]
+    keys = [task_key(f) for f in fleets]
     assert len(set(keys)) == len(keys)
-    assert keys == [fleet_key(f) for f in dask_fleets(specs, 16, 2)]
+    assert keys == [task_key(f) for f in dask_fleets(specs, 16, 2)]
 
 
 def test_a_runs_files_are_the_same_bytes_in_any_fleet(builds):
