@@ -82,6 +82,10 @@ class SpindleSimNode(Node):
 
     Parameters
     ----------
+    release : callable, optional
+        The native path's schedule factory (``Outgoing``'s ``native``):
+        a ``fleet`` process passes its shared thread's
+        (:class:`~.fleet_release.FleetRelease`); default a thread per node.
     **kwargs
         Passed to :class:`rclpy.node.Node` (e.g. ``namespace``,
         ``parameter_overrides``, ``context``).
@@ -93,8 +97,9 @@ class SpindleSimNode(Node):
 
     """
 
-    def __init__(self, **kwargs):
+    def __init__(self, release=None, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
+        self._release_factory = release
         self.gate = ParameterGate()
         self.config, self.params = self.gate.declare(self)
         try:
@@ -199,8 +204,8 @@ class SpindleSimNode(Node):
         """Return the publishing path of the blocks (:mod:`.outgoing`)."""
         out = Outgoing(self.pubs, self.pacer.clock, self.params.look_ahead,
                        all(enc.raw for enc in self.encoder.imu.values()),
-                       self.params.release_priority, self._failed,
-                       self.get_logger().warning)
+                       self.params.release_priority, self._publish_failed,
+                       self.get_logger().warning, self._release_factory)
         if out.release_path == 'native':
             how = (f'real-time priority {self.params.release_priority}'
                    if out.realtime else 'normal priority')
@@ -305,6 +310,16 @@ class SpindleSimNode(Node):
         self.telemetry.tick_errors += 1
         self.telemetry.last_error = why
         self._error_log(f'tick failed, the block is tried again: {why}')
+
+    def _publish_failed(self, why: str) -> None:
+        # the publishing thread's failures (its rows are not published
+        # again); at SIGINT the context goes before the thread stops, and
+        # the publishes still queued fail: part of stopping, not an error
+        if not self.context.ok():
+            return
+        self.telemetry.tick_errors += 1
+        self.telemetry.last_error = why
+        self._error_log(f'publish failed: {why}')
 
     def _advance(self, n: int):
         if self.scenario is None:

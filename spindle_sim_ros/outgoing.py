@@ -38,8 +38,9 @@ No model and no pacing decisions here: the node composes the block's
 messages (:meth:`send` takes them) and owns the schedule's anchor.
 """
 
+import ctypes
 import sys
-from typing import Callable, Dict, List, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 from rclpy.serialization import serialize_message
@@ -80,6 +81,11 @@ class Outgoing:
         ``on_failure(text)``: a publish failed (the node counts it).
     warn : callable
         ``warn(text)``: one line when the fallback is used, and why.
+    native : callable, optional
+        ``native(release, on_error, priority)`` returns the native path's
+        schedule (default :class:`~.native_release.NativeSchedule`, a
+        thread of its own; a ``fleet`` process passes
+        :meth:`.fleet_release.FleetRelease.lane_factory`).
 
     Attributes
     ----------
@@ -96,7 +102,8 @@ class Outgoing:
     def __init__(self, pubs: Dict[str, object], clock: Callable[[], float],
                  look_ahead: float, imu_raw: bool, priority: int,
                  on_failure: Callable[[str], None],
-                 warn: Callable[[str], None]):
+                 warn: Callable[[str], None],
+                 native: Optional[Callable] = None):
         self.pubs = pubs
         self._on_failure = on_failure
         # the Imu streams are serialized bytes, 128 messages per block
@@ -125,12 +132,12 @@ class Outgoing:
             why = 'the Imu CDR layout check failed'
         else:
             try:
-                release = compile_release(rcl_publish)
+                release = compiled_release(rcl_publish)
             except Exception as err:  # noqa: B902 - fall back, say why
                 why = f'numba: {type(err).__name__}: {err}'
         if why is None:
             self.release_path = 'native'
-            self.schedule = NativeSchedule(
+            self.schedule = (native or NativeSchedule)(
                 release, lambda text: on_failure(f'publishing: {text}'),
                 priority)
         else:
@@ -260,6 +267,19 @@ class Outgoing:
         if isinstance(msg, bytes):
             return msg
         return self._serializers.get(pub, serialize_message)(msg)
+
+
+#: compiled release loops by librcl function address (a fleet's nodes
+#: share one: numba compiles a loop in ~1 s)
+_COMPILED: Dict[int, Callable] = {}
+
+
+def compiled_release(rcl_publish) -> Callable:
+    """Return :func:`.native_release.compile_release` of it, compiled once."""
+    key = ctypes.cast(rcl_publish, ctypes.c_void_p).value
+    if key not in _COMPILED:
+        _COMPILED[key] = compile_release(rcl_publish)
+    return _COMPILED[key]
 
 
 def _imu_send(calls, k: int):

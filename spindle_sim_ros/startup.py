@@ -32,6 +32,8 @@ from .node_params import node_fields
 from .ros_params import StartupError
 
 NODE_NAME = 'spindle_sim'
+#: environment variable choosing the executor (:func:`make_executor`)
+EXECUTOR_ENV = 'SPINDLE_SIM_EXECUTOR'
 
 
 def _ros_args(args: List[str]) -> List[List[str]]:
@@ -75,7 +77,9 @@ def node_identity(args: List[str]) -> Tuple[str, str]:
     return name, namespace
 
 
-def precheck_params_files(args: List[str]) -> None:
+def precheck_params_files(args: List[str],
+                          identities: Optional[List[Tuple[str, str]]] = None
+                          ) -> None:
     """
     Validate every ``--params-file`` before rcl parses it.
 
@@ -86,6 +90,9 @@ def precheck_params_files(args: List[str]) -> None:
     ``/ns/spindle_sim``, ... after the command line's ``__ns`` and
     ``__node`` remaps) are checked, as rcl applies them.
 
+    ``identities``: the (name, namespace) of every node to check for
+    (a ``fleet``'s); default the one of :func:`node_identity`.
+
     Raises
     ------
     StartupError
@@ -94,15 +101,15 @@ def precheck_params_files(args: List[str]) -> None:
     """
     infos = dict(node_fields())
     infos.update(all_fields())
-    name, namespace = node_identity(args)
-    for flag, path in _ros_args(args):
-        if flag != '--params-file':
-            continue
-        try:
-            check_file_values(read_parameter_file(path, name, namespace,
-                                                  require=False), infos)
-        except ParameterError as err:
-            raise StartupError(f'{path}: {err}') from None
+    for name, namespace in identities or [node_identity(args)]:
+        for flag, path in _ros_args(args):
+            if flag != '--params-file':
+                continue
+            try:
+                check_file_values(read_parameter_file(
+                    path, name, namespace, require=False), infos)
+            except ParameterError as err:
+                raise StartupError(f'{path}: {err}') from None
 
 
 def scenario_runner(path: str, config: SpindleConfig
@@ -125,12 +132,75 @@ def scenario_runner(path: str, config: SpindleConfig
     return ScenarioRunner(scenario, config.sensor.daq_rate_hz)
 
 
-def run(factory: Callable[[], object], args: Optional[List[str]] = None
-        ) -> int:
+def make_executor(choice: Optional[str] = None, context=None):
     """
-    Run the node ``factory()`` builds; return the exit code.
+    Return the executor the node spins in.
+
+    rclpy's ``EventsExecutor`` (``rclpy.experimental``, in Jazzy since
+    rclpy 7.1.4) unless ``SPINDLE_SIM_EXECUTOR=single`` asks for the
+    ``SingleThreadedExecutor``: the events executor waits and dispatches
+    in C++, where the single-threaded one rebuilds a wait set in Python
+    every spin, 0.020 of a core of the node's main thread at the defaults
+    on the 2-core test machine against 0.004-0.007 (25 ticks/s,
+    doc/pacing.md). Falls back to the single-threaded one when rclpy has
+    no events executor.
+
+    Parameters
+    ----------
+    choice : str, optional
+        ``'events'`` or ``'single'``; default ``SPINDLE_SIM_EXECUTOR``,
+        else ``'events'``.
+    context : rclpy.Context, optional
+        Default rclpy's default context.
+
+    """
+    from rclpy.executors import SingleThreadedExecutor
+    choice = choice or os.environ.get(EXECUTOR_ENV) or 'events'
+    if choice not in ('events', 'single'):
+        raise StartupError(f'{EXECUTOR_ENV}={choice!r}: use events or '
+                           'single')
+    if choice == 'events':
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            return SingleThreadedExecutor(context=context)
+        return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
+
+
+def spin(nodes, executor, timeout: float = 0.1) -> None:
+    """
+    Spin ``nodes`` (one or a list) in ``executor`` until shutdown.
+
+    With a timeout per spin: rclpy 7.1.6's ``EventsExecutor`` neither runs
+    timers nor sees a shutdown in a ``spin_once()`` without one, nor in
+    its ``spin()`` (both wait forever, measured 2026-12-16), so
+    ``rclpy.spin`` cannot drive it; a signal stops this loop within
+    ``timeout`` s.
+    """
+    from rclpy.executors import ExternalShutdownException
+    nodes = nodes if isinstance(nodes, list) else [nodes]
+    for node in nodes:
+        executor.add_node(node)
+    context = nodes[0].context
+    try:
+        while context.ok():
+            executor.spin_once(timeout_sec=timeout)
+    except ExternalShutdownException:
+        pass  # the single-threaded executor's way to say it shut down
+    finally:
+        for node in nodes:
+            executor.remove_node(node)
+
+
+def run(factory: Callable[[], object], args: Optional[List[str]] = None,
+        identities: Optional[List[Tuple[str, str]]] = None) -> int:
+    """
+    Run the node (or list of nodes) ``factory()`` builds; return the exit code.
 
     1 on a configuration error (one line on stderr), 0 on SIGINT/SIGTERM.
+    ``identities``: the nodes' (name, namespace), for the parameter files'
+    pre-check (:func:`precheck_params_files`).
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -139,7 +209,7 @@ def run(factory: Callable[[], object], args: Optional[List[str]] = None
     # line is how a user (or a pipe) sees the node is alive, so unbuffer
     os.environ.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '0')
     try:
-        precheck_params_files(argv)
+        precheck_params_files(argv, identities)
     except StartupError as err:
         print(f'{NODE_NAME}: {err}', file=sys.stderr)
         return 1
@@ -149,15 +219,16 @@ def run(factory: Callable[[], object], args: Optional[List[str]] = None
         first = str(err).splitlines()[0] if str(err) else type(err).__name__
         print(f'{NODE_NAME}: cannot start: {first}', file=sys.stderr)
         return 1
-    node = None
+    nodes = []
     try:
-        node = factory()
+        made = factory()
+        nodes = made if isinstance(made, list) else [made]
         # numba, scipy and rclpy leave ~10^5 long-lived objects: a full
         # collection through them stalls a tick by ~40 ms; freezing them
         # keeps collections to the objects the loop creates
         gc.collect()
         gc.freeze()
-        rclpy.spin(node)
+        spin(nodes, make_executor())
     except StartupError as err:
         print(f'{NODE_NAME}: {err}', file=sys.stderr)
         return 1
@@ -169,7 +240,7 @@ def run(factory: Callable[[], object], args: Optional[List[str]] = None
         if rclpy.ok():
             raise
     finally:
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -139,6 +139,10 @@ def test_signal_stops_the_node_within_one_second(start, sig, rtf):
         checker.close()
     assert code == 0, node.text()[-2000:]
     assert seconds < 1.0, f'{seconds:.2f} s to exit on {sig!r}'
+    # the publishes queued when the context went are part of stopping:
+    # no ERROR line (there was one per stop: 'tick failed, the block is
+    # tried again: publishing: 8 of 26 rcl publishes failed')
+    assert '[ERROR]' not in node.text(), node.text()[-2000:]
 
 
 # -- numerical guard: parameter range edges ----------------------------------------
