@@ -48,6 +48,7 @@ setup(
     entry_points={
         'console_scripts': [
             'sim = spindle_sim_ros.cli.sim:main',
+            'fleet = spindle_sim_ros.cli.fleet:main',
             'modal = spindle_sim_ros.cli.modal:main',
             'batch = spindle_sim_ros.cli.batch:main',
             'plot = spindle_sim_ros.cli.plot:main',

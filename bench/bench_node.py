@@ -40,13 +40,16 @@ each prints the load average with its figures):
     python bench/bench_node.py --soak 1 --duration 600    # 10 min defaults
     python bench/bench_node.py --soak 10 --busy --duration 300
     python bench/bench_node.py --fleet 8 --duration 60
+    python bench/bench_node.py --fleet 8 --one-process --duration 60
 
 ``--soak F``: one node at ``real_time_factor`` F, late publications
 (diagnostics ``overruns``: blocks whose last message left later than the
 overrun limit) over the window; ``--busy`` adds a process spinning on the
 CPU. ``--fleet N``: N namespaced nodes at real time, each with a
 ``bench/stream_count.py`` subscriber taking vibration and both Imu streams
-(sensor-data QoS): samples lost per stream, late publications per node.
+(sensor-data QoS): samples lost per stream, late publications per node,
+CPU of the nodes and of the subscribers; ``--one-process`` runs the N
+spindles as one ``fleet`` process (one executor, one publishing thread).
 
 DDS stays on loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) in a
 domain of its own (``ROS_DOMAIN_ID``, default derived from the pid).
@@ -62,9 +65,14 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 
+from spindle_sim_ros.fleet import namespaces  # noqa: E402
 from spindle_sim_ros.harness import NodeProcess, pin_this_process  # noqa
 from spindle_sim_ros.harness import ros_environment  # noqa: E402
 from spindle_sim_ros.harness.probe import StreamChecker  # noqa: E402
+from spindle_sim_ros.harness.process import cpu_seconds  # noqa: E402
+
+#: the namespaces of --fleet's spindles: /bench_spindle1 ...
+PREFIX = 'bench_spindle'
 
 
 def start_node(env, ns='', *params):
@@ -103,14 +111,24 @@ def _last(probe, ns):
     return None
 
 
-def measure(env, namespaces, params, warmup, window):
+def measure(env, namespaces, params, warmup, window, one_process=False,
+            watch=()):
     """
     Run nodes, return per node (achieved real-time factor, overruns, blocks).
 
     Overruns and simulated time are differences of two diagnostics
-    messages ``window`` seconds apart, after ``warmup`` seconds.
+    messages ``window`` seconds apart, after ``warmup`` seconds. With
+    ``one_process`` the nodes are one ``fleet`` process's (namespaces
+    from :func:`spindle_sim_ros.fleet.namespaces`). ``measure.cpu``: CPU
+    of the node processes and of the ``watch`` pids over the window, cores.
     """
-    procs = [start_node(env, ns, *params) for ns in namespaces]
+    if one_process:
+        procs = [NodeProcess(['-p', 'status_period:=0.0'] + [
+            a for p in params for a in ('-p', p)], env,
+            module='spindle_sim_ros.fleet',
+            args=['--count', str(len(namespaces)), '--prefix', PREFIX])]
+    else:
+        procs = [start_node(env, ns, *params) for ns in namespaces]
     probe = StreamChecker(topics=[f'{ns}/diagnostics' for ns in namespaces],
                           name='bench_probe')
     try:
@@ -122,8 +140,15 @@ def measure(env, namespaces, params, warmup, window):
         probe.spin(warmup)
         first = {ns: _last(probe, ns) for ns in namespaces}
         total0, steal0 = cpu_times()
+        pids = [p.pid for p in procs]
+        c0 = [cpu_seconds(p) for p in pids], [cpu_seconds(p) for p in watch]
+        w0 = time.monotonic()
         probe.spin(window)
         total1, steal1 = cpu_times()
+        c1 = [cpu_seconds(p) for p in pids], [cpu_seconds(p) for p in watch]
+        wall = time.monotonic() - w0
+        measure.cpu = tuple(round((sum(b) - sum(a)) / wall, 3)
+                            for a, b in zip(c0, c1))
         # CPU time the hypervisor gave to other guests: stalls the node
         # cannot avoid (a 100 ms steal is a late block at any pace)
         measure.steal = (steal1 - steal0) / max(total1 - total0, 1)
@@ -210,7 +235,7 @@ def bench_many(env, counts=(4, 6, 8)):
     """
     clean, kept, rows = 0, 0, []
     for n in counts:
-        names = [f'/bench_spindle{k}' for k in range(n)]
+        names = namespaces(n, PREFIX)
         res = measure(env, names, [], warmup=4.0, window=5.0)
         if res is None:
             break
@@ -251,17 +276,25 @@ def bench_soak(env, factor, duration, busy=False, warmup=5.0, params=()):
             'load_average_1min': round(os.getloadavg()[0], 2)}
 
 
-def bench_fleet(env, n, duration, warmup=6.0, params=()):
-    """N nodes at real time, each with a counting subscriber process."""
-    names = [f'/bench_spindle{k}' for k in range(n)]
+def bench_fleet(env, n, duration, warmup=6.0, params=(), one_process=False,
+                depth=10):
+    """
+    N nodes at real time, each with a counting subscriber process.
+
+    ``one_process``: the N nodes are one ``fleet`` process (one executor,
+    one publishing thread), else N ``sim`` processes.
+    """
+    names = namespaces(n, PREFIX)
     script = os.path.join(os.path.dirname(os.path.abspath(__file__)),
                           'stream_count.py')
     counters = [subprocess.Popen(
-        [sys.executable, script, ns, str(warmup + 2.0), str(duration)],
+        [sys.executable, script, ns, str(warmup + 2.0), str(duration),
+         str(depth)],
         env=env, stdout=subprocess.PIPE, text=True) for ns in names]
     try:
         res = measure(env, names, list(params), warmup=warmup,
-                      window=duration)
+                      window=duration, one_process=one_process,
+                      watch=[c.pid for c in counters])
         counts = [json.loads(c.communicate(timeout=200)[0] or '{}')
                   for c in counters]
     finally:
@@ -273,7 +306,9 @@ def bench_fleet(env, n, duration, warmup=6.0, params=()):
     lost = {k: sum(c[k]['lost'] or 0 for c in counts if k in c)
             for k in ('vibration', 'accel/rb1', 'accel/rb2')}
     received = sum(c[k]['received'] for c in counts for k in c if k != 'ns')
-    return {'nodes': n, 'seconds': duration,
+    return {'nodes': n, 'one_process': one_process, 'seconds': duration,
+            'subscriber_imu_depth': depth,
+            'cpu_nodes': measure.cpu[0], 'cpu_subscribers': measure.cpu[1],
             'worst_achieved_rtf': round(min(r[0] for r in res.values()), 3),
             'late_publications': sum(r[1] for r in res.values()),
             'blocks': sum(r[2] for r in res.values()),
@@ -294,6 +329,10 @@ def main(argv=None):
                         help='with --soak: a competing busy process')
     parser.add_argument('--fleet', type=int, metavar='N',
                         help='only N nodes, each with a subscriber')
+    parser.add_argument('--one-process', action='store_true',
+                        help='with --fleet: one fleet process, not N sim')
+    parser.add_argument('--depth', type=int, default=10,
+                        help="with --fleet: the subscribers' Imu depth")
     parser.add_argument('--duration', type=float, default=60.0,
                         help='s measured by --cpu, --soak, --fleet')
     parser.add_argument('--set', action='append', default=[],
@@ -312,7 +351,8 @@ def main(argv=None):
         one = bench_soak(env, args.soak, args.duration, args.busy,
                          params=args.set)
     elif args.fleet is not None:
-        one = bench_fleet(env, args.fleet, args.duration, params=args.set)
+        one = bench_fleet(env, args.fleet, args.duration, params=args.set,
+                          one_process=args.one_process, depth=args.depth)
     if args.cpu or args.soak is not None or args.fleet is not None:
         print(json.dumps(one, indent=None if not args.json else 2))
         return 0 if one is not None else 1

@@ -18,13 +18,16 @@ A subscriber that counts one spindle's vibration and Imu samples.
 
 Takes ``<ns>/vibration`` (reliable, depth 10) and ``<ns>/accel/rb1``,
 ``<ns>/accel/rb2`` with ``qos_profile_sensor_data`` (best effort, depth
-10, as REP 2003 tells consumers of sensor data to use), ignores the first
+10, as REP 2003 tells consumers of sensor data to use), takes what
+arrived every 2 ms (no executor, no callback per message), ignores the first
 ``warmup`` seconds after the first vibration block, counts ``window``
 seconds and prints one JSON line:
 per topic the messages received and the samples in their stamp range
 (``lost`` = range - received distinct stamps)::
 
-    python bench/stream_count.py NAMESPACE WARMUP WINDOW
+    python bench/stream_count.py NAMESPACE WARMUP WINDOW [DEPTH]
+
+``DEPTH`` (default 10, the sensor-data profile's) is the Imu readers'.
 
 Used by ``bench_node.py --fleet``.
 """
@@ -37,6 +40,10 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 
+#: s between two takes, at most: a third of what the Imu queue holds
+#: (depth 10: 2.1 ms of the 1600 Hz stream, the queue 6.25 ms)
+POLL_S = 0.005
+
 
 def main(argv=None) -> int:
     """Count, print the JSON line."""
@@ -46,41 +53,45 @@ def main(argv=None) -> int:
     from sensor_msgs.msg import Imu, PointCloud2
     argv = sys.argv[1:] if argv is None else argv
     ns, warmup, window = argv[0], float(argv[1]), float(argv[2])
+    depth = int(argv[3]) if len(argv) > 3 else 10
+    imu_qos = QoSProfile(depth=depth,
+                         reliability=qos_profile_sensor_data.reliability,
+                         durability=qos_profile_sensor_data.durability)
+    poll = min(POLL_S, depth / 1600.0 / 3.0)
     rclpy.init()
     node = Node('stream_count')
     stamps = {'vibration': [], 'accel/rb1': [], 'accel/rb2': []}
-    counting = [False]
-
-    def taker(name):
-        seen = stamps[name]
-
-        def cb(raw):
-            if counting[0]:
-                sec, nanosec = struct.unpack_from('<iI', raw, 4)
-                seen.append(sec * 1_000_000_000 + nanosec)
-        return cb
-    node.create_subscription(PointCloud2, f'{ns}/vibration',
-                             taker('vibration'), QoSProfile(depth=10),
-                             raw=True)
+    subs = [('vibration', node.create_subscription(
+        PointCloud2, f'{ns}/vibration', lambda _: None, QoSProfile(depth=10),
+        raw=True))]
     for s in ('rb1', 'rb2'):
-        node.create_subscription(Imu, f'{ns}/accel/{s}',
-                                 taker(f'accel/{s}'),
-                                 qos_profile_sensor_data, raw=True)
-    first = [None]  # arrival of the first message: the node is up
-
-    def mark(_raw):
-        if first[0] is None:
-            first[0] = time.monotonic()
-    node.create_subscription(PointCloud2, f'{ns}/vibration', mark,
-                             QoSProfile(depth=10), raw=True)
+        subs.append((f'accel/{s}', node.create_subscription(
+            Imu, f'{ns}/accel/{s}', lambda _: None, imu_qos, raw=True)))
+    # taken every POLL_S without an executor, as the node's own checker
+    # does (harness.probe): a callback per message costs a Python wake-up
+    # per Imu sample, 0.08 of a core per subscriber at 3200 messages/s,
+    # which on a 2-core machine with 8 spindles is more than the spindles
+    first = None  # arrival of the first vibration block: the node is up
     give_up = time.monotonic() + 180.0
+    counting = False
     while time.monotonic() < give_up:
-        rclpy.spin_once(node, timeout_sec=0.01)
-        if first[0] is None:
+        for name, sub in subs:
+            while True:
+                with sub.handle:
+                    info = sub.handle.take_message(sub.msg_type, True)
+                if info is None:
+                    break
+                if counting:
+                    sec, nanosec = struct.unpack_from('<iI', info[0], 4)
+                    stamps[name].append(sec * 1_000_000_000 + nanosec)
+                elif first is None and name == 'vibration':
+                    first = time.monotonic()
+        time.sleep(poll)
+        if first is None:
             continue
         now = time.monotonic()
-        counting[0] = now >= first[0] + warmup
-        if now >= first[0] + warmup + window:
+        counting = now >= first + warmup
+        if now >= first + warmup + window:
             break
     from spindle_sim_ros.model import SpindleConfig
     from spindle_sim_ros.node_params import NodeParams

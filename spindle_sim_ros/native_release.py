@@ -192,13 +192,26 @@ def build_batch(imu: Sequence[Tuple[int, Sequence[bytes]]],
     return Batch(rows, ends, late_limit, end_index, (buffer, structs))
 
 
-def _fine_timer_slack() -> None:
+def fine_timer_slack() -> None:
     """Ask for 1 us timer slack in this thread (Linux default: 50 us)."""
     try:
         # PR_SET_TIMERSLACK: the kernel may delay a sleep's end by this
         ctypes.CDLL(None).prctl(29, 1000, 0, 0, 0)
     except (OSError, AttributeError):
         pass
+
+
+def set_realtime(priority: int) -> bool:
+    """Give the calling thread SCHED_FIFO ``priority``; whether it took."""
+    if priority <= 0:
+        return False
+    try:
+        # this thread only (pid 0 = the caller): it sleeps between
+        # samples, so it takes a core only to publish
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        return True
+    except (OSError, AttributeError):
+        return False
 
 
 class NativeSchedule:
@@ -313,17 +326,8 @@ class NativeSchedule:
         return done
 
     def _loop(self) -> None:
-        _fine_timer_slack()
-        self.realtime = False
-        if self.priority > 0:
-            try:
-                # this thread only (pid 0 = the caller): it sleeps
-                # between samples, so it takes a core only to publish
-                os.sched_setscheduler(0, os.SCHED_FIFO,
-                                      os.sched_param(self.priority))
-                self.realtime = True
-            except (OSError, AttributeError):
-                pass
+        fine_timer_slack()
+        self.realtime = set_realtime(self.priority)
         self._started.set()
         while not self._stop[0]:
             batch = self._queue.get()

@@ -34,6 +34,16 @@ import sys
 
 def main() -> int:
     """Import the node, then run its ``main``; signals meanwhile end it."""
+    return guarded('spindle_sim_ros.node')
+
+
+def guarded(module: str) -> int:
+    """
+    Import ``module``, then run its ``main``; signals meanwhile end it.
+
+    The start-up of ``sim`` and ``fleet`` (:mod:`spindle_sim_ros.fleet`).
+    """
+    import importlib
     caught = []
 
     def early(signum, frame):
@@ -42,7 +52,7 @@ def main() -> int:
     watched = (signal.SIGINT, signal.SIGTERM)
     old = {s: signal.signal(s, early) for s in watched}
     try:
-        from ..node import main as node_main
+        node_main = importlib.import_module(module).main
         from ..startup import NODE_NAME
     finally:
         for s, handler in old.items():

@@ -35,7 +35,7 @@ from spindle_sim_ros.harness.process import installed_env, PACKAGE, ROOT, \
 
 def test_executables_installed_where_ros2_run_looks(colcon_install):
     lib = os.path.join(colcon_install, PACKAGE, 'lib', PACKAGE)
-    for tool in ('sim', 'modal', 'batch', 'plot', 'dataset',
+    for tool in ('sim', 'fleet', 'modal', 'batch', 'plot', 'dataset',
                  'score', 'monitor'):
         path = os.path.join(lib, tool)
         assert os.path.isfile(path), path
