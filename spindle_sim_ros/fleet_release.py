@@ -242,9 +242,17 @@ class FleetRelease:
         self.realtime = set_realtime(self.priority)
         self._started.set()
         while not self._stop[0]:
-            chunk = self.next_chunk()
-            if chunk is not None:
-                self.run(chunk)
+            chunk = None
+            try:
+                chunk = self.next_chunk()
+                if chunk is not None:
+                    self.run(chunk)
+            except Exception as err:  # noqa: B902 - the streams go on
+                owners = [] if chunk is None else np.unique(chunk[:, OWNER])
+                for owner in owners:
+                    on_error = self.lanes[int(owner)].on_error
+                    if on_error is not None:
+                        on_error(f'{type(err).__name__}: {err}')
 
     def next_chunk(self, wait: bool = True) -> Optional[np.ndarray]:
         """

@@ -164,13 +164,17 @@ def test_vibration_blocks_are_contiguous_at_the_daq_rate(live):
     # so one block more or less (1 in 25: 4 %) moves it by that much (a
     # median of 0.97 was seen while the slope above held 0.5 %); the
     # windows follow each other, so their mean telescopes to the span's
-    # rate, within one block over the >= 2 windows used (2 %)
+    # rate, within one block over the windows used (2 % for two: a CI run
+    # printed [1.04, 1.0, 1.0, 0.96], the last window one block short),
+    # plus the lines' rounding to two decimals (0.005)
     achieved = [float(m) for m in re.findall(
         r'real-time factor ([0-9.]+) \(requested', live['log'])]
     assert len(achieved) >= 4, achieved
     steady = achieved[2:]
     assert all(0.9 <= a <= 1.1 for a in steady), achieved
-    assert float(np.mean(steady)) == pytest.approx(1.0, rel=0.02), achieved
+    one_block = 1.0 / (25 * len(steady))
+    assert float(np.mean(steady)) == pytest.approx(
+        1.0, abs=one_block + 0.005), achieved
 
 
 def test_accel_streams_at_the_imu_rate_without_loss(live):

@@ -23,6 +23,8 @@ The node side (a ``fleet`` process under DDS) is in
 test/integration/test_fleet.py.
 """
 
+import time
+
 import numpy as np
 import pytest
 from spindle_sim_ros.fleet_release import CHUNK_NS, FleetRelease
@@ -135,3 +137,28 @@ def test_stop_ends_the_thread_and_drops_what_is_queued():
     lane.push(batch(0, 0, 10 ** 12))  # due in ~15 min of the real clock
     lane.stop(timeout=2.0)
     assert fleet._thread is None and lane.rows == 0
+
+
+def test_an_error_in_the_thread_is_reported_and_the_thread_goes_on():
+    calls, errors = [], []
+
+    def flaky(rows, lateness, carry, stop, ctx):
+        calls.append(len(rows))
+        if len(calls) == 1:
+            raise RuntimeError('boom')
+        return len(rows)  # "published" at once, lateness 0
+
+    fleet = FleetRelease(flaky)
+    lane = fleet.lane(on_error=errors.append)
+    lane.start()
+    try:
+        now = time.monotonic_ns()
+        lane.push(batch(0, 0, now - 10 ** 9))  # due: taken at once
+        lane.push(batch(0, 1, now - 10 ** 9))
+        deadline = time.monotonic() + 5.0
+        while lane.rows == 0 and time.monotonic() < deadline:
+            time.sleep(0.01)
+    finally:
+        lane.stop()
+    assert errors == ['RuntimeError: boom']
+    assert lane.rows > 0  # the chunks after the failed one were published
