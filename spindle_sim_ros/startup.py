@@ -188,6 +188,11 @@ def spin(nodes, executor, timeout: float = 0.1) -> None:
             executor.spin_once(timeout_sec=timeout)
     except ExternalShutdownException:
         pass  # the single-threaded executor's way to say it shut down
+    except Exception:  # noqa: B902
+        # a shutdown from another thread (a signal) while the executor
+        # builds its wait set: 'context is not valid' (RCLError)
+        if context.ok():
+            raise
     finally:
         for node in nodes:
             executor.remove_node(node)
