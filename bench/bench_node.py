@@ -75,13 +75,21 @@ from spindle_sim_ros.harness.process import cpu_seconds  # noqa: E402
 PREFIX = 'bench_spindle'
 
 
-def start_node(env, ns='', *params):
-    """Start one node from this tree, status lines off."""
+def start_node(env, ns='', *params, fleet=0):
+    """
+    Start one node from this tree, status lines off.
+
+    ``fleet`` > 0: one ``fleet`` process of that many spindles instead
+    (namespaces ``/<PREFIX>1`` ...; ``ns`` unused).
+    """
     args = ['-p', 'status_period:=0.0']
     if ns:
         args += ['-r', f'__ns:={ns}']
     for p in params:
         args += ['-p', p]
+    if fleet:
+        return NodeProcess(args, env, module='spindle_sim_ros.fleet',
+                           args=['--count', str(fleet), '--prefix', PREFIX])
     return NodeProcess(args, env)
 
 
@@ -123,10 +131,7 @@ def measure(env, namespaces, params, warmup, window, one_process=False,
     of the node processes and of the ``watch`` pids over the window, cores.
     """
     if one_process:
-        procs = [NodeProcess(['-p', 'status_period:=0.0'] + [
-            a for p in params for a in ('-p', p)], env,
-            module='spindle_sim_ros.fleet',
-            args=['--count', str(len(namespaces)), '--prefix', PREFIX])]
+        procs = [start_node(env, '', *params, fleet=len(namespaces))]
     else:
         procs = [start_node(env, ns, *params) for ns in namespaces]
     probe = StreamChecker(topics=[f'{ns}/diagnostics' for ns in namespaces],

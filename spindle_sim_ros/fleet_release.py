@@ -41,8 +41,7 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
-from .native_release import Batch, fine_timer_slack, set_realtime
-from .release import ERRORS
+from .native_release import Batch, in_order, ReleaseThread
 
 __all__ = ['CHUNK_NS', 'FleetLane', 'FleetRelease']
 
@@ -108,13 +107,8 @@ class FleetLane:
         return float('-inf') if self._tail_ns is None else self._tail_ns / 1e9
 
     def push(self, batch: Batch) -> None:
-        """Queue a batch (due times made non-decreasing, as NativeSchedule)."""
-        due = batch.rows[:, 0]
-        if self._tail_ns is not None:
-            np.maximum(due, self._tail_ns, out=due)
-        np.maximum.accumulate(due, out=due)
-        if len(due):
-            self._tail_ns = int(due[-1])
+        """Queue a batch (due times made non-decreasing: ``in_order``)."""
+        self._tail_ns = in_order(batch, self._tail_ns)
         self.fleet.add(self.owner, batch)
 
     def take_max_lateness(self) -> float:
@@ -133,7 +127,7 @@ class FleetLane:
         self.fleet.stop(timeout)
 
 
-class FleetRelease:
+class FleetRelease(ReleaseThread):
     """
     The thread publishing the merged rows of several nodes.
 
@@ -153,9 +147,7 @@ class FleetRelease:
     def __init__(self, release: Optional[Callable] = None, priority: int = 0,
                  clock_ns: Optional[Callable[[], int]] = None):
         import time
-        self._release = release
-        self.priority = int(priority)
-        self.realtime: Optional[bool] = None
+        super().__init__(release, priority)
         self._clock_ns = clock_ns or time.monotonic_ns
         self.lanes: List[FleetLane] = []
         #: per lane: rows, rows > 1 ms late, late block ends
@@ -167,11 +159,6 @@ class FleetRelease:
         self._pending = np.zeros((0, 7), np.int64)
         self._keep: Dict[int, tuple] = {}
         self._serial = 0
-        self._carry = np.zeros(4, np.int64)
-        self._stop = np.zeros(1, np.int64)
-        self._ctx = np.zeros(4, np.int64)
-        self._thread: Optional[threading.Thread] = None
-        self._started = threading.Event()
 
     def lane(self, on_error: Optional[Callable[[str], None]] = None
              ) -> FleetLane:
@@ -219,40 +206,29 @@ class FleetRelease:
 
     # -- the thread --------------------------------------------------------
 
-    def start(self) -> None:
-        """Start the thread (once; returns when it runs)."""
-        if self._thread is not None or self._stop[0]:
-            return
-        self._thread = threading.Thread(target=self._loop, daemon=True,
-                                        name='fleet_release')
-        self._thread.start()
-        self._started.wait(5.0)
+    thread_name = 'fleet_release'
 
-    def stop(self, timeout: float = 1.0) -> None:
-        """Stop the thread within a few ms (queued rows are dropped)."""
-        self._stop[0] = 1
+    def _step(self) -> bool:
+        chunk = None
+        try:
+            chunk = self.next_chunk()
+            if chunk is not None:
+                self.run(chunk)
+        except Exception as err:  # noqa: B902 - the streams go on
+            if chunk is not None:
+                self._tell(chunk[:, OWNER], f'{type(err).__name__}: {err}')
+        return True
+
+    def _tell(self, owners: np.ndarray, text: str) -> None:
+        # each node whose rows were in the chunk counts and logs it
+        for owner in np.unique(owners):
+            on_error = self.lanes[int(owner)].on_error
+            if on_error is not None:
+                on_error(text)
+
+    def _wake(self) -> None:
         with self._cv:
             self._cv.notify()
-        if self._thread is not None:
-            self._thread.join(timeout)
-            self._thread = None
-
-    def _loop(self) -> None:
-        fine_timer_slack()
-        self.realtime = set_realtime(self.priority)
-        self._started.set()
-        while not self._stop[0]:
-            chunk = None
-            try:
-                chunk = self.next_chunk()
-                if chunk is not None:
-                    self.run(chunk)
-            except Exception as err:  # noqa: B902 - the streams go on
-                owners = [] if chunk is None else np.unique(chunk[:, OWNER])
-                for owner in owners:
-                    on_error = self.lanes[int(owner)].on_error
-                    if on_error is not None:
-                        on_error(f'{type(err).__name__}: {err}')
 
     def next_chunk(self, wait: bool = True) -> Optional[np.ndarray]:
         """
@@ -285,10 +261,8 @@ class FleetRelease:
 
     def run(self, chunk: np.ndarray) -> int:
         """Publish one chunk (the thread's step); count it per lane."""
-        lateness = np.zeros(len(chunk), np.int64)
-        errors = int(self._carry[ERRORS])
-        done = self._release(np.ascontiguousarray(chunk[:, :3]), lateness,
-                             self._carry, self._stop, self._ctx)
+        done, lateness, failed = self._publish(
+            np.ascontiguousarray(chunk[:, :3]))
         rows, late = chunk[:done], lateness[:done]
         owners = rows[:, OWNER]
         # a few numpy calls per chunk whatever the lanes (the GIL is the
@@ -308,11 +282,7 @@ class FleetRelease:
                     int(rows[i, END])
             for serial in rows[rows[:, LAST] >= 0, LAST]:
                 self._keep.pop(int(serial), None)
-        failed = int(self._carry[ERRORS]) - errors
         if failed:
-            for owner in np.unique(owners):
-                on_error = self.lanes[int(owner)].on_error
-                if on_error is not None:
-                    on_error(f'{failed} of {done} rcl publishes of the '
-                             'fleet thread failed')
+            self._tell(owners, f'{failed} of {done} rcl publishes of the '
+                       'fleet thread failed')
         return done

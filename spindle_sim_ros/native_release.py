@@ -214,7 +214,100 @@ def set_realtime(priority: int) -> bool:
         return False
 
 
-class NativeSchedule:
+def in_order(batch: Batch, tail_ns: Optional[int]) -> Optional[int]:
+    """
+    Make a batch's due times non-decreasing from ``tail_ns``; the new tail.
+
+    A due time earlier than one already queued is moved to it: rows leave
+    in the order they were computed (after a change of pace the new
+    schedule may start before the old one's queued end).
+    """
+    due = batch.rows[:, 0]
+    if tail_ns is not None:
+        np.maximum(due, tail_ns, out=due)
+    np.maximum.accumulate(due, out=due)
+    return int(due[-1]) if len(due) else tail_ns
+
+
+class ReleaseThread:
+    """
+    The thread running a compiled release loop: start, stop, priority.
+
+    The part :class:`NativeSchedule` (one node) and
+    :class:`~.fleet_release.FleetRelease` (a fleet's nodes) share; each
+    says what one step of the thread is (:meth:`_step`) and how a stop
+    wakes it (:meth:`_wake`).
+
+    Parameters
+    ----------
+    release : callable or None
+        The loop (:func:`compile_release`, or the Python twin in tests).
+    priority : int, optional
+        SCHED_FIFO priority of the thread (0: normal scheduling).
+
+    Attributes
+    ----------
+    realtime : bool or None
+        Whether the thread got its real-time priority (None before it
+        started).
+
+    """
+
+    #: the thread's name (``/proc/<pid>/task/*/comm``)
+    thread_name = 'native_release'
+
+    def __init__(self, release: Optional[Callable], priority: int = 0):
+        self._release = release
+        self.priority = int(priority)
+        self.realtime: Optional[bool] = None
+        self._started = threading.Event()
+        self._carry = np.zeros(4, np.int64)
+        self._stop = np.zeros(1, np.int64)
+        self._ctx = np.zeros(4, np.int64)
+        self._thread: Optional[threading.Thread] = None
+
+    def start(self) -> None:
+        """Start the thread (once; returns when it runs)."""
+        if self._thread is not None or self._stop[0]:
+            return
+        self._thread = threading.Thread(target=self._loop, daemon=True,
+                                        name=self.thread_name)
+        self._thread.start()
+        self._started.wait(5.0)
+
+    def stop(self, timeout: float = 1.0) -> None:
+        """Stop the thread within a few ms (queued rows are dropped)."""
+        self._stop[0] = 1
+        self._wake()
+        if self._thread is not None:
+            self._thread.join(timeout)
+            self._thread = None
+
+    def _publish(self, rows: np.ndarray) -> Tuple[int, np.ndarray, int]:
+        """Run the loop over ``rows``: (published, lateness ns, failed)."""
+        lateness = np.zeros(len(rows), np.int64)
+        errors = int(self._carry[ERRORS])
+        done = self._release(rows, lateness, self._carry, self._stop,
+                             self._ctx)
+        return done, lateness, int(self._carry[ERRORS]) - errors
+
+    def _loop(self) -> None:
+        fine_timer_slack()
+        self.realtime = set_realtime(self.priority)
+        self._started.set()
+        while not self._stop[0] and self._step():
+            pass
+
+    def _step(self) -> bool:  # pragma: no cover - abstract
+        """Publish what is due next; False ends the thread."""
+        raise NotImplementedError
+
+    def _wake(self) -> None:  # pragma: no cover - abstract
+        """Wake a step that waits for work (a stop was asked for)."""
+        raise NotImplementedError
+
+
+class NativeSchedule(ReleaseThread):
     """
     A thread publishing queued batches with a compiled release loop.
 
@@ -243,11 +336,8 @@ class NativeSchedule:
     def __init__(self, release: Callable,
                  on_error: Optional[Callable[[str], None]] = None,
                  priority: int = 0):
-        self._release = release
+        super().__init__(release, priority)
         self.on_error = on_error
-        self.priority = int(priority)
-        self.realtime = None
-        self._started = threading.Event()
         self.late = 0
         self.max_lateness = 0.0
         #: DAQ samples whose messages have all been published
@@ -256,11 +346,7 @@ class NativeSchedule:
         self.rows = 0
         self.late_messages_1ms = 0
         self._tail_ns = None
-        self._carry = np.zeros(4, np.int64)
-        self._stop = np.zeros(1, np.int64)
-        self._ctx = np.zeros(4, np.int64)
         self._queue = queue.SimpleQueue()
-        self._thread = None
 
     @property
     def tail(self) -> float:
@@ -268,19 +354,8 @@ class NativeSchedule:
         return float('-inf') if self._tail_ns is None else self._tail_ns / 1e9
 
     def push(self, batch: Batch) -> None:
-        """
-        Queue a batch.
-
-        A due time earlier than one already queued is moved to it: rows
-        leave in the order they were computed (after a change of pace the
-        new schedule may start before the old one's queued end).
-        """
-        due = batch.rows[:, 0]
-        if self._tail_ns is not None:
-            np.maximum(due, self._tail_ns, out=due)
-        np.maximum.accumulate(due, out=due)
-        if len(due):
-            self._tail_ns = int(due[-1])
+        """Queue a batch (due times made non-decreasing: :func:`in_order`)."""
+        self._tail_ns = in_order(batch, self._tail_ns)
         self._queue.put(batch)
 
     def take_max_lateness(self) -> float:
@@ -288,27 +363,9 @@ class NativeSchedule:
         worst, self.max_lateness = self.max_lateness, 0.0
         return worst
 
-    def start(self) -> None:
-        """Start the publishing thread (returns once it runs)."""
-        self._thread = threading.Thread(target=self._loop, daemon=True,
-                                        name='native_release')
-        self._thread.start()
-        self._started.wait(5.0)
-
-    def stop(self, timeout: float = 1.0) -> None:
-        """Stop the thread within a few ms (queued rows are dropped)."""
-        self._stop[0] = 1
-        self._queue.put(None)
-        if self._thread is not None:
-            self._thread.join(timeout)
-            self._thread = None
-
     def run(self, batch: Batch) -> int:
         """Publish one batch now (the thread's step); rows published."""
-        lateness = np.zeros(len(batch.rows), np.int64)
-        errors = int(self._carry[ERRORS])
-        done = self._release(batch.rows, lateness, self._carry, self._stop,
-                             self._ctx)
+        done, lateness, failed = self._publish(batch.rows)
         if done:
             worst = lateness[:done].max() / 1e9
             self.max_lateness = max(self.max_lateness, worst)
@@ -320,21 +377,20 @@ class NativeSchedule:
             lateness[ends] > batch.late_limit * 1e9))
         if done == len(batch.rows) and batch.end_index is not None:
             self.published_index = batch.end_index
-        failed = int(self._carry[ERRORS]) - errors
         if failed and self.on_error is not None:
             self.on_error(f'{failed} of {done} rcl publishes failed')
         return done
 
-    def _loop(self) -> None:
-        fine_timer_slack()
-        self.realtime = set_realtime(self.priority)
-        self._started.set()
-        while not self._stop[0]:
-            batch = self._queue.get()
-            if batch is None:
-                return
-            try:
-                self.run(batch)
-            except Exception as err:  # noqa: B902 - the stream goes on
-                if self.on_error is not None:
-                    self.on_error(f'{type(err).__name__}: {err}')
+    def _step(self) -> bool:
+        batch = self._queue.get()
+        if batch is None:
+            return False
+        try:
+            self.run(batch)
+        except Exception as err:  # noqa: B902 - the stream goes on
+            if self.on_error is not None:
+                self.on_error(f'{type(err).__name__}: {err}')
+        return True
+
+    def _wake(self) -> None:
+        self._queue.put(None)

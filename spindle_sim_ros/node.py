@@ -306,20 +306,18 @@ class SpindleSimNode(Node):
             f'{r.sample} (t = {r.sample / self.pacer.rate_hz:.6f} s); no '
             'sample dropped, the backlog is abandoned (truth field resync)')
 
-    def _failed(self, why: str) -> None:
+    def _failed(self, why: str,
+                what: str = 'tick failed, the block is tried again') -> None:
         self.telemetry.tick_errors += 1
         self.telemetry.last_error = why
-        self._error_log(f'tick failed, the block is tried again: {why}')
+        self._error_log(f'{what}: {why}')
 
     def _publish_failed(self, why: str) -> None:
         # the publishing thread's failures (its rows are not published
         # again); at SIGINT the context goes before the thread stops, and
         # the publishes still queued fail: part of stopping, not an error
-        if not self.context.ok():
-            return
-        self.telemetry.tick_errors += 1
-        self.telemetry.last_error = why
-        self._error_log(f'publish failed: {why}')
+        if self.context.ok():
+            self._failed(why, 'publish failed')
 
     def _advance(self, n: int):
         if self.scenario is None:
