@@ -17,9 +17,11 @@
 A subscriber that counts one spindle's vibration and Imu samples.
 
 Takes ``<ns>/vibration`` (reliable, depth 10) and ``<ns>/accel/rb1``,
-``<ns>/accel/rb2`` with ``qos_profile_sensor_data`` (best effort, depth
-10, as REP 2003 tells consumers of sensor data to use), takes what
-arrived every 2 ms (no executor, no callback per message), ignores the first
+``<ns>/accel/rb2`` best effort and volatile as ``qos_profile_sensor_data``
+(REP 2003's QoS for consumers of sensor data) but with an explicit depth
+(default 10; the profile's own is 5), takes what arrived every
+``min(POLL_S, depth / 1600 / 3)`` s (a third of what the queue holds; no
+executor, no callback per message), ignores the first
 ``warmup`` seconds after the first vibration block, counts ``window``
 seconds and prints one JSON line:
 per topic the messages received and the samples in their stamp range
@@ -27,7 +29,7 @@ per topic the messages received and the samples in their stamp range
 
     python bench/stream_count.py NAMESPACE WARMUP WINDOW [DEPTH]
 
-``DEPTH`` (default 10, the sensor-data profile's) is the Imu readers'.
+``DEPTH`` (default 10) is the Imu readers'.
 
 Used by ``bench_node.py --fleet``.
 """

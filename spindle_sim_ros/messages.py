@@ -39,6 +39,7 @@ Conventions:
 import array
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import cached_property
 from typing import Dict, Optional, Sequence, Tuple, Union
 
 from builtin_interfaces.msg import Time
@@ -254,7 +255,7 @@ def mesh_force(header: Header, force: float) -> WrenchStamped:
 
 # -- the block encoder -------------------------------------------------------
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ImuSamples:
     """
     The Imu messages of one sensor for one block, one per Imu sample.
@@ -263,18 +264,31 @@ class ImuSamples:
     ----------
     topic : str
         Relative topic, ``accel/<sensor>``.
-    messages : tuple
-        Serialized CDR (``bytes``) when :attr:`raw`, else
-        ``sensor_msgs/Imu`` objects.
+    objects : tuple
+        ``sensor_msgs/Imu`` objects when not :attr:`raw` (else empty).
     raw : bool
-        Whether :attr:`messages` are bytes, ready for a raw publish or a
-        bag, or message objects (the CDR layout check failed).
+        Whether the messages are serialized CDR (:attr:`packed`), ready
+        for a raw publish or a bag, or message objects (the CDR layout
+        check failed).
+    packed : ndarray of uint8, shape (n, message length), or None
+        When :attr:`raw`: the serialized messages, a row each, as the
+        native publisher takes them (no per-message ``bytes``).
 
     """
 
     topic: str
-    messages: Tuple[Message, ...]
+    objects: Tuple[Message, ...]
     raw: bool
+    packed: Optional[np.ndarray] = None
+
+    @cached_property
+    def messages(self) -> Tuple[Message, ...]:
+        """One message per sample: CDR ``bytes`` when raw, else objects."""
+        if self.packed is None:
+            return self.objects
+        data, size = self.packed.tobytes(), self.packed.shape[1]
+        return tuple(data[k * size:(k + 1) * size]
+                     for k in range(len(self.packed)))
 
 
 @dataclass(frozen=True)
@@ -453,10 +467,18 @@ class BlockEncoder:
         #: DAQ sample index of each Imu message of the last block
         self.imu_index = index + self._offset
         times = sample_times_ns(self.imu_index, self.rate)
-        return tuple(
-            ImuSamples(f'accel/{sensor}', self.imu[sensor].encode(
-                times, y[:, 2 * k], y[:, 2 * k + 1]), self.imu[sensor].raw)
-            for k, sensor in enumerate(SENSOR_NAMES))
+        return tuple(self._samples(sensor, times, y[:, 2 * k],
+                                   y[:, 2 * k + 1])
+                     for k, sensor in enumerate(SENSOR_NAMES))
+
+    def _samples(self, sensor: str, times: np.ndarray, ax: np.ndarray,
+                 ay: np.ndarray) -> ImuSamples:
+        encoder = self.imu[sensor]
+        if encoder.raw:
+            return ImuSamples(f'accel/{sensor}', (), True,
+                              encoder.pack(times, ax, ay))
+        return ImuSamples(f'accel/{sensor}', encoder.encode(times, ax, ay),
+                          False)
 
     def joint_states(self, block: Block) -> JointState:
         """Return motor and spindle angle, speed and torque at the last sample."""

@@ -148,7 +148,8 @@ def build_batch(imu: Sequence[Tuple[int, Sequence[bytes]]],
     ----------
     imu : sequence of (publisher, messages)
         Per sensor: its ``rcl_publisher_t *`` and one serialized message
-        per Imu sample (all sensors the same count, each of one length).
+        per Imu sample (all sensors the same count): a sequence of
+        ``bytes``, or a uint8 array with one message per row.
     imu_due_ns : ndarray of int64
         Due time of each Imu sample, ns; the sensors' k-th messages leave
         together.
@@ -164,14 +165,19 @@ def build_batch(imu: Sequence[Tuple[int, Sequence[bytes]]],
     parts, lengths, pubs = [], [], []
     m = len(imu_due_ns)
     for pub, msgs in imu:
-        parts.append(b''.join(msgs))
-        lengths.append(np.fromiter(map(len, msgs), np.int64, m))
+        if isinstance(msgs, np.ndarray):
+            # rows of one length (ImuSamples.packed): no bytes per message
+            parts.append(msgs.reshape(-1))
+            lengths.append(np.full(m, msgs.shape[1], np.int64))
+        else:
+            parts.append(np.frombuffer(b''.join(msgs), np.uint8))
+            lengths.append(np.fromiter(map(len, msgs), np.int64, m))
         pubs.append(np.full(m, pub, np.int64))
     for pub, payload in block:
-        parts.append(payload)
+        parts.append(np.frombuffer(payload, np.uint8))
         lengths.append(np.array([len(payload)], np.int64))
         pubs.append(np.array([pub], np.int64))
-    buffer = np.frombuffer(b''.join(parts), np.uint8)
+    buffer = np.concatenate(parts) if parts else np.zeros(0, np.uint8)
     length = np.concatenate(lengths)
     offset = np.cumsum(length) - length
     # rows in due order: the sensors' k-th samples side by side, then the

@@ -228,7 +228,8 @@ class Outgoing:
         msgs, due, limit, end = block if block is not None else \
             ([], 0.0, float('inf'), None)
         batch = build_batch(
-            [(p[self.pubs[i.topic]], i.messages[rows]) for i in imu],
+            [(p[self.pubs[i.topic]], i.messages[rows] if i.packed is None
+              else i.packed[rows]) for i in imu],
             np.round(imu_due[rows] * 1e9).astype(np.int64), msgs,
             round(due * 1e9), limit, end)
         if len(batch.rows):

@@ -48,8 +48,8 @@ Grouping
     A sleep for a row ends :data:`WAKE_DELAY_NS` after its release time,
     and the wake publishes every row released up to :data:`GROUP_NS`
     after it: a row leaves at most ``GROUP_NS`` early and
-    ``WAKE_DELAY_NS`` plus the wake latency late (1600 Hz: two samples
-    per wake, -0.95 .. +0 ms plus the wake latency).
+    ``WAKE_DELAY_NS`` plus the wake latency late (1600 Hz: three samples
+    per wake, -0.95 .. +0.35 ms plus the wake latency).
 
 No ROS, no numba import here.
 """
@@ -60,11 +60,13 @@ CATCH_UP = 1.5
 GROUP_NS = 950_000
 #: ns, a sleep ends this long after the due time of the row it waits for,
 #: so one wake takes the rows due from WAKE_DELAY_NS before it to
-#: GROUP_NS after it. 0: two samples per wake at 1600 Hz (800 wakes/s).
-#: 350 us gave three per wake (533 wakes/s, -0.03 of a core) but, with
-#: this VM's ~0.6 ms wake latency on top, 8.7 % of the Imu messages left
-#: more than 1 ms late instead of 1.0 % (doc/pacing.md, 2026-12-16)
-WAKE_DELAY_NS = 0
+#: GROUP_NS after it: three samples per wake at 1600 Hz (533 wakes/s;
+#: 0 gives two, 800 wakes/s). Each wake costs this VM ~32 us of CPU and
+#: wakes Fast DDS's event thread once more: three per wake took the node
+#: from 0.155-0.174 to 0.140-0.147 of a core with a sink (in-process, 20 s,
+#: alternated, 2026-12-16 21:50), with 0.4-0.9 % of the Imu messages more
+#: than 1 ms late instead of 0.1-0.3 % (doc/pacing.md)
+WAKE_DELAY_NS = 350_000
 #: ns, publication later than its release time by more than this is a
 #: stall: the following rows are rate-limited from the publication on
 SLACK_NS = 1_000_000

@@ -164,8 +164,12 @@ class Decimator:
         index = np.arange(self._next_out, last - self.delay + 1, self.factor,
                           dtype=np.int64)
         if len(index):
-            start = index - self._n_in + self.delay
-            windows = sliding_window_view(buf, length, axis=0)[start]
+            # the windows start every `factor` inputs: a strided view, not
+            # a fancy-indexed copy (len(index) x channels x taps doubles,
+            # ~1 MB per block at the defaults)
+            first = int(index[0]) - self._n_in + self.delay
+            windows = sliding_window_view(buf, length, axis=0)[
+                first:first + self.factor * (len(index) - 1) + 1:self.factor]
             y = windows @ self._kernel
             self._next_out = int(index[-1]) + self.factor
         else:

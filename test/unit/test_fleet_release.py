@@ -29,6 +29,7 @@ import numpy as np
 import pytest
 from spindle_sim_ros.fleet_release import CHUNK_NS, FleetRelease
 from spindle_sim_ros.native_release import Batch
+from spindle_sim_ros.release import GROUP_NS, WAKE_DELAY_NS
 
 from test_release import CLOCK, COUNT, LATENCY, LOG, MS, TWIN
 
@@ -83,10 +84,11 @@ def test_the_rows_of_three_nodes_leave_in_their_merged_due_order():
     # every row once, in due order (ties: in the order pushed)
     np.testing.assert_array_equal(log[:, 1], want)
     assert np.all(np.diff(log[:, 0]) >= 0)
-    # on time: none more than the fake wake latency late, none before
-    # GROUP_NS early (the loop's own bound, test_release.py)
+    # on time: none more than the wake's delay and the fake wake latency
+    # late, none before GROUP_NS early (the loop's bounds, test_release.py)
     due = rows[np.argsort(rows[:, 0], kind='stable'), 0]
-    assert (log[:, 0] - due).max() <= 60_000 + 1
+    assert (log[:, 0] - due).max() <= WAKE_DELAY_NS + 60_000 + 1
+    assert (log[:, 0] - due).min() >= -GROUP_NS
     for i, lane in enumerate(lanes):
         assert lane.rows == 4 * 65
         assert lane.published_index == 4 * 1024

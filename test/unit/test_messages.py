@@ -163,6 +163,15 @@ def test_imu_stream_is_continuous_across_blocks(blocks):
         enc.encode(bl[0])  # not the next block: refused, not mixed
 
 
+def test_packed_imu_rows_are_the_messages(blocks):
+    # the native publisher takes ImuSamples.packed whole; a bag and the
+    # Python path take .messages: the same bytes, one row per message
+    config, bl = blocks
+    for imu in BlockEncoder(config).encode(bl[0]).imu:
+        assert imu.packed.shape[0] == len(imu.messages) > 0
+        assert [row.tobytes() for row in imu.packed] == list(imu.messages)
+
+
 def test_encode_gives_every_block_topic(blocks):
     config, (block, _, _) = blocks
     out = BlockEncoder(config).encode(block)

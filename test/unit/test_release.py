@@ -107,9 +107,12 @@ def test_on_time_each_row_leaves_at_its_due_time_in_order():
     assert lateness.min() >= -GROUP_NS
     assert lateness.max() <= WAKE_DELAY_NS + 60_000 + 3_000
     assert np.abs(lateness).max() < 1 * MS
-    # two samples (four rows) per wake at 1600 Hz, not one
+    # a wake takes the samples due up to its delay, latency and GROUP
+    # after the first: three samples (six rows) at 1600 Hz, not one
+    per_wake = (WAKE_DELAY_NS + 60_000 + GROUP_NS) // 625_000 + 1
+    assert per_wake == 3
     wakes = np.count_nonzero(np.diff(log[:, 0]) > 3_000)
-    assert wakes + 1 == pytest.approx(len(rows) / 4, abs=1)
+    assert wakes + 1 == pytest.approx(len(rows) / (2 * per_wake), abs=1)
     assert carry[3] == 0
 
 
@@ -174,6 +177,26 @@ def test_a_batch_points_at_its_payloads_in_due_order():
                     b'b03', b'vibration-payload', b'truth']
     assert all(w[1] == w[2] for w in words)  # length = capacity
     assert batch.ends.tolist() == [9] and batch.end_index == 1024
+
+
+def test_a_batch_of_packed_rows_is_the_batch_of_their_bytes():
+    # ImuSamples.packed (a message per row) instead of one bytes each
+    packed = [np.frombuffer(b'a00a01a02', np.uint8).reshape(3, 3),
+              np.frombuffer(b'b00b01b02', np.uint8).reshape(3, 3)]
+    due = np.array([100, 200, 300], np.int64)
+    block = [(33, b'cloud')]
+    of_arrays = build_batch([(11, packed[0]), (22, packed[1])], due, block,
+                            300, 0.02, 1024)
+    of_bytes = build_batch([(11, [r.tobytes() for r in packed[0]]),
+                            (22, [r.tobytes() for r in packed[1]])], due,
+                           block, 300, 0.02, 1024)
+    for batch in (of_arrays, of_bytes):
+        words = [np.frombuffer(ctypes.string_at(int(p), 64), np.uint64)
+                 for p in batch.rows[:, 2]]
+        assert [ctypes.string_at(int(w[0]), int(w[1])) for w in words] == \
+            [b'a00', b'b00', b'a01', b'b01', b'a02', b'b02', b'cloud']
+    np.testing.assert_array_equal(of_arrays.rows[:, :2],
+                                  of_bytes.rows[:, :2])
 
 
 def test_the_schedule_counts_late_block_ends_and_published_samples():
