@@ -36,7 +36,7 @@ fails (another rclpy or message layout) that stream keeps the slow path.
 """
 
 import struct
-from typing import Callable, List, Sequence
+from typing import Callable, List, Optional, Sequence
 
 from builtin_interfaces.msg import Time
 import numpy as np
@@ -80,15 +80,23 @@ class FixedCdr:
         Number of float64 values.
     reference : callable
         ``reference(msg) -> bytes``, the slow path (:func:`canonical_cdr`).
+    decode : callable, optional
+        ``decode(bytes) -> message``: compare the check's message decoded
+        instead of byte for byte, for a ``reference`` that leaves the
+        padding undefined (rclpy's ``serialize_message``: the node's
+        publishing path, where only the decoded message matters).
 
     """
 
     def __init__(self, build: Callable, n_values: int,
-                 reference: Callable):
+                 reference: Callable, decode: Optional[Callable] = None):
         self.build, self.reference, self.n_values = build, reference, \
             n_values
         template = reference(build(Time(), [0.0] * n_values))
         self.template = np.frombuffer(template, np.uint8)
+        self._template = bytes(template)
+        self._offsets: List[int] = []
+        self._fast = False  # one() packs with struct (the check passed)
         offsets = []
         for j in range(n_values):
             marker = 0.123456789 + j
@@ -104,11 +112,18 @@ class FixedCdr:
                 'formats': ['<i4', '<u4'] + ['<f8'] * n_values,
                 'offsets': [4, 8] + offsets,
                 'itemsize': len(template)})
+            self._offsets, self._fast = offsets, True
             values = np.array([[-1.5e3 + 7.25 * j for j in range(n_values)]])
-            probe = reference(build(Time(sec=1234, nanosec=567890123),
-                                    list(values[0])))
-            self.ok = self.pack(np.array([1234567890123]),
-                                values)[0].tobytes() == probe
+            stamp = Time(sec=1234, nanosec=567890123)
+            mine = [self.pack(np.array([1234567890123]), values)[0].tobytes(),
+                    self.one(1234567890123, list(values[0]))]
+            if decode is None:
+                probe = reference(build(stamp, list(values[0])))
+                self.ok = mine[0] == mine[1] == probe
+            else:
+                probe = build(stamp, list(values[0]))
+                self.ok = all(decode(m) == probe for m in mine)
+        self._fast = self.ok
 
     def pack(self, times_ns: np.ndarray, values: np.ndarray) -> np.ndarray:
         """Return one message per row of ``values`` (k, n), a uint8 row each."""
@@ -119,13 +134,16 @@ class FixedCdr:
 
     def one(self, stamp_ns: int, values: Sequence[float]) -> bytes:
         """Return one message's bytes (the slow path if the check failed)."""
-        if not self.ok:
+        if not self._fast:
             from .messages import ns_to_time
             return self.reference(
                 self.build(ns_to_time(stamp_ns), list(values)))
-        return self.pack(np.array([stamp_ns]),
-                         np.array([values], dtype=float).reshape(
-                             1, self.n_values))[0].tobytes()
+        # a few struct calls: one message costs less than numpy's setup
+        out = bytearray(self._template)
+        struct.pack_into('<iI', out, 4, *divmod(int(stamp_ns), 10 ** 9))
+        for offset, value in zip(self._offsets, values):
+            struct.pack_into('<d', out, offset, value)
+        return bytes(out)
 
 
 class ChunkPacker:

@@ -173,10 +173,13 @@ def build_batch(imu: Sequence[Tuple[int, Sequence[bytes]]],
             parts.append(np.frombuffer(b''.join(msgs), np.uint8))
             lengths.append(np.fromiter(map(len, msgs), np.int64, m))
         pubs.append(np.full(m, pub, np.int64))
-    for pub, payload in block:
-        parts.append(np.frombuffer(payload, np.uint8))
-        lengths.append(np.array([len(payload)], np.int64))
-        pubs.append(np.array([pub], np.int64))
+    if block:
+        # the ~17 per-block topics: one join and two arrays, not three
+        # small numpy calls each
+        payloads = [payload for _, payload in block]
+        parts.append(np.frombuffer(b''.join(payloads), np.uint8))
+        lengths.append(np.array([len(x) for x in payloads], np.int64))
+        pubs.append(np.array([pub for pub, _ in block], np.int64))
     buffer = np.concatenate(parts) if parts else np.zeros(0, np.uint8)
     length = np.concatenate(lengths)
     offset = np.cumsum(length) - length

@@ -42,11 +42,14 @@ import ctypes
 import sys
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
+from geometry_msgs.msg import WrenchStamped
 import numpy as np
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 
-from .bag_chunk import CloudCdr
-from .messages import ImuSamples
+from .bag_chunk import CloudCdr, FixedCdr
+from .messages import ImuSamples, JOINT_NAMES, joint_state, mesh_force
 from .native_release import build_batch, compile_release, NativeSchedule
 from .private_api import raw_publisher, rcl_publish_serialized, \
     rcl_publisher_pointer
@@ -114,6 +117,13 @@ class Outgoing:
         # rclpy's element-wise conversion of 90 kB of truth per block
         self._serializers = {pubs[t]: CloudCdr(serialize_message).serialize
                              for t in ('vibration', 'truth') if t in pubs}
+        # joint_states and mesh_force by a checked template too: rclpy's
+        # serializer, run cold once per block, was 8 % of the main thread
+        # (py-spy of the live node, 2026-12-16)
+        for topic, fixed in (('joint_states', FixedMessages.joint_states),
+                             ('mesh_force', FixedMessages.mesh_force)):
+            if topic in pubs:
+                self._serializers[pubs[topic]] = fixed()
         self.release_path = 'none'
         self.realtime = False
         # the last block's own topics, queued with the next block's Imu
@@ -268,6 +278,75 @@ class Outgoing:
         if isinstance(msg, bytes):
             return msg
         return self._serializers.get(pub, serialize_message)(msg)
+
+
+class FixedMessages:
+    """
+    Serialize the encoder's JointState or WrenchStamped objects (CDR).
+
+    A :class:`~.bag_chunk.FixedCdr` per frame_id (built at its first
+    message, checked by decoding against rclpy), fed the values of the
+    message; a message of another shape (not the encoder's two joints)
+    goes through rclpy's serializer.
+
+    Parameters
+    ----------
+    build : callable
+        ``build(header, values) -> message`` (:func:`.messages.joint_state`,
+        a mesh force).
+    values : callable
+        ``values(msg) -> tuple of float`` or None (another shape).
+    n_values : int
+        Length of ``values``.
+    msg_type : type
+        The message class (to decode the check).
+
+    """
+
+    def __init__(self, build: Callable, values: Callable, n_values: int,
+                 msg_type):
+        self._build, self._values = build, values
+        self._n, self._type = n_values, msg_type
+        self._cdr: Dict[str, FixedCdr] = {}
+
+    @classmethod
+    def joint_states(cls) -> 'FixedMessages':
+        """Return the serializer of :func:`.messages.joint_state` messages."""
+        def values(msg):
+            if list(msg.name) != list(JOINT_NAMES) or not \
+                    len(msg.position) == len(msg.velocity) == \
+                    len(msg.effort) == 2:
+                return None
+            return (*msg.position, *msg.velocity, *msg.effort)
+        return cls(joint_state, values, 6, JointState)
+
+    @classmethod
+    def mesh_force(cls) -> 'FixedMessages':
+        """Return the serializer of :func:`.messages.mesh_force` messages."""
+        def values(msg):
+            w = msg.wrench
+            if (w.force.y, w.force.z, w.torque.x, w.torque.y,
+                    w.torque.z) != (0.0,) * 5:
+                return None
+            return (w.force.x,)
+        return cls(lambda header, v: mesh_force(header, v[0]), values, 1,
+                   WrenchStamped)
+
+    def __call__(self, msg) -> bytes:
+        """Return the CDR bytes of ``msg``."""
+        frame = msg.header.frame_id
+        cdr = self._cdr.get(frame)
+        if cdr is None:
+            cdr = self._cdr[frame] = FixedCdr(
+                lambda stamp, v: self._build(
+                    Header(stamp=stamp, frame_id=frame), v),
+                self._n, serialize_message,
+                decode=lambda raw: deserialize_message(raw, self._type))
+        values = self._values(msg) if cdr.ok else None
+        if values is None:
+            return serialize_message(msg)
+        stamp = msg.header.stamp
+        return cdr.one(stamp.sec * 10 ** 9 + stamp.nanosec, values)
 
 
 #: compiled release loops by librcl function address (a fleet's nodes

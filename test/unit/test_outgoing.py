@@ -124,3 +124,41 @@ def test_the_tail_includes_the_held_block(sent):
     # what a change of pace anchors at: the end of the last block computed
     assert tails == pytest.approx([k * BLOCK / RATE for k in (1, 2, 3, 4)],
                                   abs=1e-12)
+
+
+@pytest.mark.parametrize('frame', ['spindle', 'ns7/spindle', 'x' * 13])
+@pytest.mark.parametrize('sec, nanosec', [(0, 0), (12, 625000),
+                                          (1_800_000_000, 999_999_999)])
+def test_joint_states_and_mesh_force_bytes_decode_to_the_messages(
+        frame, sec, nanosec):
+    # the native path's template serializers against rclpy's decoder
+    from builtin_interfaces.msg import Time
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    from spindle_sim_ros.messages import joint_state, mesh_force
+    from std_msgs.msg import Header
+    header = Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=frame)
+    joint = joint_state(header, [1.5, -2e3, 3.25, 1e-9, -7.0, 0.125])
+    force = mesh_force(header, -4321.5)
+    for make, msg, kind in ((outgoing.FixedMessages.joint_states, joint,
+                             JointState),
+                            (outgoing.FixedMessages.mesh_force, force,
+                             WrenchStamped)):
+        serialize = make()
+        raw = serialize(msg)
+        assert serialize._cdr[frame].ok  # the template path, not rclpy's
+        assert deserialize_message(raw, kind) == msg
+        assert serialize(msg) == raw  # the same bytes every time
+
+
+def test_a_joint_state_of_another_shape_goes_through_rclpy():
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    from spindle_sim_ros.messages import joint_state
+    from std_msgs.msg import Header
+    msg = joint_state(Header(frame_id='spindle'), [0.0] * 6)
+    msg.name = ['motor', 'spindle', 'tool']
+    msg.position = [1.0, 2.0, 3.0]
+    serialize = outgoing.FixedMessages.joint_states()
+    assert deserialize_message(serialize(msg), JointState) == msg
