@@ -95,8 +95,6 @@ class FixedCdr:
         template = reference(build(Time(), [0.0] * n_values))
         self.template = np.frombuffer(template, np.uint8)
         self._template = bytes(template)
-        self._offsets: List[int] = []
-        self._fast = False  # one() packs with struct (the check passed)
         offsets = []
         for j in range(n_values):
             marker = 0.123456789 + j
@@ -112,18 +110,17 @@ class FixedCdr:
                 'formats': ['<i4', '<u4'] + ['<f8'] * n_values,
                 'offsets': [4, 8] + offsets,
                 'itemsize': len(template)})
-            self._offsets, self._fast = offsets, True
+            self._offsets = offsets
             values = np.array([[-1.5e3 + 7.25 * j for j in range(n_values)]])
             stamp = Time(sec=1234, nanosec=567890123)
             mine = [self.pack(np.array([1234567890123]), values)[0].tobytes(),
-                    self.one(1234567890123, list(values[0]))]
+                    self._struct_one(1234567890123, list(values[0]))]
             if decode is None:
                 probe = reference(build(stamp, list(values[0])))
                 self.ok = mine[0] == mine[1] == probe
             else:
                 probe = build(stamp, list(values[0]))
                 self.ok = all(decode(m) == probe for m in mine)
-        self._fast = self.ok
 
     def pack(self, times_ns: np.ndarray, values: np.ndarray) -> np.ndarray:
         """Return one message per row of ``values`` (k, n), a uint8 row each."""
@@ -134,10 +131,13 @@ class FixedCdr:
 
     def one(self, stamp_ns: int, values: Sequence[float]) -> bytes:
         """Return one message's bytes (the slow path if the check failed)."""
-        if not self._fast:
+        if not self.ok:
             from .messages import ns_to_time
             return self.reference(
                 self.build(ns_to_time(stamp_ns), list(values)))
+        return self._struct_one(stamp_ns, values)
+
+    def _struct_one(self, stamp_ns: int, values: Sequence[float]) -> bytes:
         # a few struct calls: one message costs less than numpy's setup
         out = bytearray(self._template)
         struct.pack_into('<iI', out, 4, *divmod(int(stamp_ns), 10 ** 9))

@@ -116,10 +116,7 @@ class ImuEncoder:
         if not self.raw:
             return tuple(imu_message(ns_to_time(ns), self.frame_id, x, y)
                          for ns, x, y in zip(times_ns, ax, ay))
-        size = len(self._template)
-        data = self.pack(times_ns, ax, ay).tobytes()
-        return tuple(data[k * size:(k + 1) * size]
-                     for k in range(len(times_ns)))
+        return row_bytes(self.pack(times_ns, ax, ay))
 
     def pack(self, times_ns: np.ndarray, ax: np.ndarray, ay: np.ndarray
              ) -> np.ndarray:
@@ -133,6 +130,12 @@ class ImuEncoder:
         rec['ax'] = ax
         rec['ay'] = ay
         return raw
+
+
+def row_bytes(rows: np.ndarray) -> Tuple[bytes, ...]:
+    """Return each row of a uint8 array (a message per row) as bytes."""
+    data, size = rows.tobytes(), rows.shape[1]
+    return tuple(data[k * size:(k + 1) * size] for k in range(len(rows)))
 
 
 def stamped_copies(template: np.ndarray, dtype: np.dtype, times_ns):

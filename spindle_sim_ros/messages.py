@@ -51,7 +51,7 @@ from std_msgs.msg import Header
 
 # the Imu stream's encoder and message, re-exported (imu_encoder.py)
 from .imu_encoder import imu_message, ImuEncoder, Message, \
-    ns_to_time  # noqa: F401
+    ns_to_time, row_bytes  # noqa: F401
 from .model import Block, SpindleConfig
 from .model.daq import Decimator
 from .model.kernel import CHANNELS
@@ -284,11 +284,8 @@ class ImuSamples:
     @cached_property
     def messages(self) -> Tuple[Message, ...]:
         """One message per sample: CDR ``bytes`` when raw, else objects."""
-        if self.packed is None:
-            return self.objects
-        data, size = self.packed.tobytes(), self.packed.shape[1]
-        return tuple(data[k * size:(k + 1) * size]
-                     for k in range(len(self.packed)))
+        return self.objects if self.packed is None else \
+            row_bytes(self.packed)
 
 
 @dataclass(frozen=True)

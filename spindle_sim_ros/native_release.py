@@ -323,22 +323,13 @@ class NativeSchedule(ReleaseThread):
     The interface of :class:`~.publish_schedule.PublishSchedule` the node
     and its reporter use (``tail``, ``late``, ``take_max_lateness``,
     ``published_index``, ``start``, ``stop``), with :meth:`push` taking a
-    :class:`Batch`.
+    :class:`Batch`. ``release``, ``priority`` and ``realtime`` as
+    :class:`ReleaseThread`'s.
 
     Parameters
     ----------
-    release : callable
-        The loop (:func:`compile_release`, or the Python twin in tests).
     on_error : callable, optional
         Called with a one-line text when publishes failed.
-    priority : int, optional
-        SCHED_FIFO priority of the thread (0: normal scheduling).
-
-    Attributes
-    ----------
-    realtime : bool or None
-        Whether the thread got its real-time priority (None before it
-        started).
 
     """
 

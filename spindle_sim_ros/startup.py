@@ -162,9 +162,9 @@ def make_executor(choice: Optional[str] = None, context=None):
     if choice == 'events':
         try:
             from rclpy.experimental import EventsExecutor
+            return EventsExecutor(context=context)
         except ImportError:
-            return SingleThreadedExecutor(context=context)
-        return EventsExecutor(context=context)
+            pass
     return SingleThreadedExecutor(context=context)
 
 
