@@ -13,9 +13,10 @@
 # limitations under the License.
 
 """
-Start-up of the ``sim`` executable.
+Start-up of the ``sim`` and ``fleet`` executables.
 
-Parameter files are checked before rcl reads them (one-line errors), then
+Parameter files are checked before rcl reads them (one-line errors), the
+Fast DDS profile is chosen before rclpy starts (:mod:`.dds_profile`), then
 the node spins until a signal stops it (exit 0).
 """
 
@@ -24,6 +25,7 @@ import os
 import sys
 from typing import Callable, List, Optional, Tuple
 
+from . import dds_profile
 from .model import ParameterError, SpindleConfig
 from .model.config_io import check_file_values, read_parameter_file
 from .model.params import all_fields
@@ -218,6 +220,8 @@ def run(factory: Callable[[], object], args: Optional[List[str]] = None,
     except StartupError as err:
         print(f'{NODE_NAME}: {err}', file=sys.stderr)
         return 1
+    # before rclpy: Fast DDS reads its profile when the participant starts
+    profile_line = dds_profile.apply()
     try:
         rclpy.init(args=argv)
     except Exception as err:  # noqa: B902 - RCLError on a bad --ros-args
@@ -228,6 +232,7 @@ def run(factory: Callable[[], object], args: Optional[List[str]] = None,
     try:
         made = factory()
         nodes = made if isinstance(made, list) else [made]
+        nodes[0].get_logger().info(profile_line)
         # numba, scipy and rclpy leave ~10^5 long-lived objects: a full
         # collection through them stalls a tick by ~40 ms; freezing them
         # keeps collections to the objects the loop creates

@@ -118,6 +118,22 @@ def test_installed_sim_starts_and_stops_on_sigint(colcon_install):
     assert code == 0, text
 
 
+@pytest.mark.skipif(
+    not os.path.isfile(os.path.join(ROOT, PACKAGE, 'node.py')),
+    reason='spindle_sim_ros/node.py does not exist yet')
+def test_installed_sim_loads_its_installed_fast_dds_profile(colcon_install):
+    # the profile is package data: the installed copy, not the source's
+    exe = os.path.join(colcon_install, PACKAGE, 'lib', PACKAGE, 'sim')
+    code, text = _run_until_then_sigint([exe], colcon_install,
+                                        'Fast DDS profile')
+    assert code == 0, text
+    installed = os.path.join(site_packages(colcon_install), PACKAGE,
+                             'fastdds_profile.xml')
+    assert os.path.isfile(installed)
+    assert f'FASTRTPS_DEFAULT_PROFILES_FILE={installed} ' in text, text
+    assert 'XMLPARSER' not in text, text
+
+
 def _run_until_then_sigint(cmd, colcon_install, marker):
     """
     Run an installed command until a line holds ``marker``, then SIGINT it.
