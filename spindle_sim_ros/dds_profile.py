@@ -27,9 +27,9 @@ notebooks) runs with whatever that process has.
 
 The profile sets one writer time (the XML says why): Fast DDS's NACK
 suppression of 100 ms instead of 0, which took the node at the defaults
-with a reliable reader of every topic from 0.194-0.199 to 0.166-0.180 of a
-core (``bench/bench_node.py --cpu``, 2026-12-17, doc/pacing.md). Only the
-process's own environment changes.
+with a reliable reader of every topic from 0.178 to 0.156 of a core (means
+of three alternated ``bench/bench_node.py --cpu`` runs each, 2026-12-17,
+doc/pacing.md). Only the process's own environment changes.
 """
 
 import os
