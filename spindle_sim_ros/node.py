@@ -292,6 +292,16 @@ class SpindleSimNode(Node):
                 if not self._step(self.params.block_size) or \
                         self.pacer.over_budget():
                     return  # let services and subscriptions in
+        except KeyboardInterrupt:
+            # Ctrl-C while a tick runs: Python's SIGINT handler, which
+            # rclpy's chains to, raises it here, and the events executor
+            # logged it as a FATAL callback exception. Stopping is no
+            # error: the context goes down and the spin loop ends (rclpy's
+            # handler has shut it down already, unless rclpy has none)
+            try:
+                self.context.try_shutdown()
+            except Exception:  # noqa: B902 - shut down by then: fine
+                pass
         except Exception as err:  # noqa: B902 - the node must go on
             self._failed(f'{type(err).__name__}: {err}')
 
