@@ -252,5 +252,12 @@ def run(factory: Callable[[], object], args: Optional[List[str]] = None,
     finally:
         for node in nodes:
             node.destroy_node()
-        rclpy.try_shutdown()
+        try:
+            rclpy.try_shutdown()
+        except Exception:  # noqa: B902
+            # rclpy's signal thread may be shutting the context down right
+            # now: try_shutdown saw it valid, rcl_shutdown then refused
+            # ('rcl_shutdown already called'); shut down either way
+            if rclpy.ok():
+                raise
     return 0
