@@ -70,8 +70,9 @@ def choose(environ: Mapping[str, str], cwd: str) -> Tuple[Optional[str],
     for var in USER_VARS:
         if environ.get(var, '').strip():
             return None, f'{var}={environ[var]} (yours)'
-    if os.path.isfile(os.path.join(cwd, CWD_FILE)):
-        return None, f'{os.path.join(cwd, CWD_FILE)} (yours)'
+    in_cwd = os.path.join(cwd, CWD_FILE)
+    if os.path.isfile(in_cwd):
+        return None, f'{in_cwd} (yours)'
     return PROFILE_PATH, (f'{PROFILES_VAR}={PROFILE_PATH} (NACK suppression '
                           f'100 ms; {SWITCH_VAR}=off for Fast DDS defaults)')
 

@@ -112,21 +112,13 @@ def test_installed_modal_prints_eight_eigenfrequencies(colcon_install):
     not os.path.isfile(os.path.join(ROOT, PACKAGE, 'node.py')),
     reason='spindle_sim_ros/node.py does not exist yet')
 def test_installed_sim_starts_and_stops_on_sigint(colcon_install):
-    exe = os.path.join(colcon_install, PACKAGE, 'lib', PACKAGE, 'sim')
-    code, text = _run_until_then_sigint([exe], colcon_install,
-                                        '[spindle_sim]')
-    assert code == 0, text
-
-
-@pytest.mark.skipif(
-    not os.path.isfile(os.path.join(ROOT, PACKAGE, 'node.py')),
-    reason='spindle_sim_ros/node.py does not exist yet')
-def test_installed_sim_loads_its_installed_fast_dds_profile(colcon_install):
-    # the profile is package data: the installed copy, not the source's
+    # run until its last start-up line, the Fast DDS profile's: package
+    # data, so the installed copy, not the source's
     exe = os.path.join(colcon_install, PACKAGE, 'lib', PACKAGE, 'sim')
     code, text = _run_until_then_sigint([exe], colcon_install,
                                         'Fast DDS profile')
     assert code == 0, text
+    assert '[spindle_sim]' in text, text
     installed = os.path.join(site_packages(colcon_install), PACKAGE,
                              'fastdds_profile.xml')
     assert os.path.isfile(installed)
