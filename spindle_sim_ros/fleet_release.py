@@ -196,7 +196,7 @@ class FleetRelease(ReleaseThread):
         rows[batch.ends, LIMIT] = round(batch.late_limit * 1e9) \
             if np.isfinite(batch.late_limit) else np.iinfo(np.int64).max
         if batch.end_index is not None:
-            rows[-1, END] = batch.end_index
+            rows[batch.end_row, END] = batch.end_index
         with self._cv:
             self._serial += 1
             self._keep[self._serial] = batch.keep

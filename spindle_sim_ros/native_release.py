@@ -123,8 +123,8 @@ class Batch:
     late_limit : float
         Lateness of an end row beyond which it is late, s.
     end_index : int or None
-        DAQ samples published once the batch is done (None: the batch
-        completes no block).
+        DAQ samples published once row :attr:`end_row` is (None: the
+        batch completes no block).
     keep : tuple
         Buffers the rows point into (referenced until the batch is done).
 
@@ -136,11 +136,17 @@ class Batch:
     end_index: Optional[int]
     keep: tuple
 
+    @property
+    def end_row(self) -> int:
+        """Row completing the block: the last end, else the last row."""
+        return int(self.ends[-1]) if len(self.ends) else len(self.rows) - 1
+
 
 def build_batch(imu: Sequence[Tuple[int, Sequence[bytes]]],
                 imu_due_ns: np.ndarray,
                 block: Sequence[Tuple[int, bytes]], block_due_ns: int,
-                late_limit: float, end_index: Optional[int]) -> Batch:
+                late_limit: float, end_index: Optional[int],
+                split: Optional[int] = None) -> Batch:
     """
     Return the batch of one block.
 
@@ -160,45 +166,76 @@ def build_batch(imu: Sequence[Tuple[int, Sequence[bytes]]],
         Due time of the per-block messages, ns.
     late_limit, end_index
         See :class:`Batch`.
+    split : int, optional
+        Imu samples whose rows come before the block's (those due up to
+        ``block_due_ns``); default all of them.
+
+    Notes
+    -----
+    The rows point into the messages' own memory (``bytes`` objects, or
+    the packed arrays, which the batch keeps referenced): a packed array
+    must not be written to until the batch is published (the encoder
+    makes a new one per block).
 
     """
-    parts, lengths, pubs = [], [], []
-    m = len(imu_due_ns)
-    for pub, msgs in imu:
+    m, s = len(imu_due_ns), len(imu)
+    split = m if split is None else split
+    # each message's own bytes: a struct points into them (no copy into
+    # one buffer; the batch keeps them referenced)
+    keep, addresses, lengths = [], [], []
+    for _, msgs in imu:
         if isinstance(msgs, np.ndarray):
-            # rows of one length (ImuSamples.packed): no bytes per message
-            parts.append(msgs.reshape(-1))
-            lengths.append(np.full(m, msgs.shape[1], np.int64))
+            # rows of one length (ImuSamples.packed): a message per row
+            own = np.ascontiguousarray(msgs)
+            width = own.shape[1]
+            addresses.append(own.ctypes.data
+                             + width * np.arange(m, dtype=np.int64))
+            lengths.append(np.full(m, width, np.int64))
         else:
-            parts.append(np.frombuffer(b''.join(msgs), np.uint8))
-            lengths.append(np.fromiter(map(len, msgs), np.int64, m))
-        pubs.append(np.full(m, pub, np.int64))
-    if block:
-        # the ~17 per-block topics: one join and two arrays, not three
-        # small numpy calls each
-        payloads = [payload for _, payload in block]
-        parts.append(np.frombuffer(b''.join(payloads), np.uint8))
-        lengths.append(np.array([len(x) for x in payloads], np.int64))
-        pubs.append(np.array([pub for pub, _ in block], np.int64))
-    buffer = np.concatenate(parts) if parts else np.zeros(0, np.uint8)
-    length = np.concatenate(lengths)
-    offset = np.cumsum(length) - length
-    # rows in due order: the sensors' k-th samples side by side, then the
-    # block's topics (buffer order is sensor-major: permute)
-    s = len(imu)
-    order = np.arange(s * m).reshape(s, m).T.ravel()
-    order = np.concatenate([order, np.arange(s * m, len(length))])
+            own = [_readable(x) for x in msgs]
+            addresses.append(np.fromiter(map(_address, own), np.int64, m))
+            lengths.append(np.fromiter(map(len, own), np.int64, m))
+        keep.append(own)
+    payloads = [_readable(payload) for _, payload in block]
+    keep.append(payloads)
+    nb = len(payloads)
+    if nb:
+        addresses.append(np.fromiter(map(_address, payloads), np.int64, nb))
+        lengths.append(np.fromiter(map(len, payloads), np.int64, nb))
+    address = np.concatenate(addresses) if addresses else \
+        np.zeros(0, np.int64)
+    length = np.concatenate(lengths) if lengths else np.zeros(0, np.int64)
+    # struct order: sensor-major Imu messages, then the block's; row order
+    # (due order): the sensors' k-th samples side by side for k < split,
+    # the block's topics, then the Imu samples due after them
+    k = split * s
+    imu_order = np.arange(s * m).reshape(s, m).T.ravel()
+    order = np.concatenate([imu_order[:k], np.arange(s * m, s * m + nb),
+                            imu_order[k:]])
+    due = np.repeat(imu_due_ns, s)
+    imu_pubs = np.tile(np.array([pub for pub, _ in imu], np.int64), m)
     structs = np.zeros((len(length), STRUCT_WORDS), np.uint64)
-    structs[:, 0] = buffer.ctypes.data + offset
+    structs[:, 0] = address
     structs[:, 1] = structs[:, 2] = length
     rows = np.empty((len(length), 3), np.int64)
-    rows[:, 0] = np.concatenate([np.repeat(imu_due_ns, s),
-                                 np.full(len(block), block_due_ns)])
-    rows[:, 1] = np.concatenate(pubs)[order]
-    rows[:, 2] = (structs.ctypes.data
-                  + STRUCT_WORDS * 8 * order).astype(np.int64)
-    ends = np.array([len(rows) - 1] if len(block) else [], np.int64)
-    return Batch(rows, ends, late_limit, end_index, (buffer, structs))
+    rows[:, 0] = np.concatenate([due[:k], np.full(nb, block_due_ns),
+                                 due[k:]])
+    rows[:, 1] = np.concatenate([imu_pubs[:k],
+                                 np.fromiter((pub for pub, _ in block),
+                                             np.int64, nb), imu_pubs[k:]])
+    rows[:, 2] = structs.ctypes.data + STRUCT_WORDS * 8 * order
+    ends = np.array([k + nb - 1] if nb else [], np.int64)
+    return Batch(rows, ends, late_limit, end_index, (keep, structs))
+
+
+def _readable(payload) -> bytes:
+    """Return a payload as ``bytes`` (what :func:`_address` points into)."""
+    return payload if type(payload) is bytes else bytes(payload)
+
+
+def _address(payload: bytes) -> int:
+    """Return the address of a ``bytes`` object's data (no copy)."""
+    return ctypes.cast(payload, ctypes.c_void_p).value or 0
 
 
 def fine_timer_slack() -> None:
@@ -375,7 +412,7 @@ class NativeSchedule(ReleaseThread):
         ends = batch.ends[batch.ends < done]
         self.late += int(np.count_nonzero(
             lateness[ends] > batch.late_limit * 1e9))
-        if done == len(batch.rows) and batch.end_index is not None:
+        if batch.end_index is not None and done > batch.end_row:
             self.published_index = batch.end_index
         if failed and self.on_error is not None:
             self.on_error(f'{failed} of {done} rcl publishes failed')

@@ -219,13 +219,15 @@ class Outgoing:
                           for pub, m in block_msgs]
         held, self._held = self._held, (block_msgs, block_due, late_limit,
                                         end_index)
-        push = self._push_native if native else self._push_python
-        split = 0
-        if held is not None:
-            # the Imu samples due up to the held block's end, then it
-            split = int(np.searchsorted(imu_due, held[1], side='right'))
-            push(imu, imu_due, slice(0, split), held)
-        push(imu, imu_due, slice(split, None), None)
+        # the Imu samples due up to the held block's end, then it
+        split = 0 if held is None else \
+            int(np.searchsorted(imu_due, held[1], side='right'))
+        if native:
+            self._push_native(imu, imu_due, split, held)
+        else:
+            if held is not None:
+                self._push_python(imu, imu_due, slice(0, split), held)
+            self._push_python(imu, imu_due, slice(split, None), None)
 
     @property
     def tail(self) -> float:
@@ -233,15 +235,17 @@ class Outgoing:
         held = self._held[1] if self._held is not None else float('-inf')
         return max(self.schedule.tail, held)
 
-    def _push_native(self, imu, imu_due, rows: slice, block) -> None:
+    def _push_native(self, imu, imu_due, split: int, block) -> None:
+        # one batch: the Imu rows due up to the block's end, the block,
+        # the rest of the Imu rows (one build and one hand-over per block)
         p = self._pointers
         msgs, due, limit, end = block if block is not None else \
             ([], 0.0, float('inf'), None)
         batch = build_batch(
-            [(p[self.pubs[i.topic]], i.messages[rows] if i.packed is None
-              else i.packed[rows]) for i in imu],
-            np.round(imu_due[rows] * 1e9).astype(np.int64), msgs,
-            round(due * 1e9), limit, end)
+            [(p[self.pubs[i.topic]], i.messages if i.packed is None
+              else i.packed) for i in imu],
+            np.round(imu_due * 1e9).astype(np.int64), msgs,
+            round(due * 1e9), limit, end, split)
         if len(batch.rows):
             self.schedule.push(batch)
 

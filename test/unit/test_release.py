@@ -179,6 +179,39 @@ def test_a_batch_points_at_its_payloads_in_due_order():
     assert batch.ends.tolist() == [9] and batch.end_index == 1024
 
 
+def test_a_split_batch_puts_the_block_between_the_imu_rows_due_around_it():
+    # Outgoing.send: the held block's topics come after the Imu samples
+    # due up to its end and before the later ones, in one batch
+    imu = [(11, [b'a%d' % k for k in range(4)]),
+           (22, [b'b%d' % k for k in range(4)])]
+    due = np.array([100, 200, 300, 400], np.int64)
+    batch = build_batch(imu, due, [(33, b'cloud'), (44, b'truth')], 250,
+                        0.02, 1024, split=2)
+    rows = batch.rows
+    assert rows[:, 0].tolist() == [100, 100, 200, 200, 250, 250, 300, 300,
+                                   400, 400]
+    assert rows[:, 1].tolist() == [11, 22, 11, 22, 33, 44, 11, 22, 11, 22]
+    words = [np.frombuffer(ctypes.string_at(int(p), 64), np.uint64)
+             for p in rows[:, 2]]
+    assert [ctypes.string_at(int(w[0]), int(w[1])) for w in words] == \
+        [b'a0', b'b0', b'a1', b'b1', b'cloud', b'truth', b'a2', b'b2',
+         b'a3', b'b3']
+    assert batch.ends.tolist() == [5] and batch.end_row == 5
+    # the block's samples count as published once its last row is out,
+    # though the Imu rows after it are not
+    stopped = {'at': 6}
+
+    def release(rows, lateness, carry, stop, ctx):
+        return stopped['at']
+    sched = NativeSchedule(release)
+    sched.run(batch)
+    assert sched.published_index == 1024
+    sched = NativeSchedule(release)
+    stopped['at'] = 5
+    sched.run(batch)
+    assert sched.published_index == 0
+
+
 def test_a_batch_of_packed_rows_is_the_batch_of_their_bytes():
     # ImuSamples.packed (a message per row) instead of one bytes each
     packed = [np.frombuffer(b'a00a01a02', np.uint8).reshape(3, 3),
