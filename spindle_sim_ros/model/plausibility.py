@@ -254,8 +254,27 @@ def _peaks(block, lim: Limits) -> Iterable[Tuple[str, np.ndarray]]:
     yield 'mesh_force', np.abs(block['mesh_force'])
     yield 'transmission_error', np.abs(block['transmission_error'])
     for name, k in zip(('rb1', 'rb2'), lim.stiffness):
-        d = np.stack([block[f'{name}_x'], block[f'{name}_y']])
-        yield name, np.hypot(*(k @ d))
+        x, y = block[f'{name}_x'], block[f'{name}_y']
+        # |k @ (x, y)| with the 2x2 stiffness: four scaled adds, not a
+        # stack and a matrix product per block
+        yield name, np.hypot(k[0][0] * x + k[0][1] * y,
+                             k[1][0] * x + k[1][1] * y)
+
+
+#: the last (config, commands, limits) of :func:`_limits_of`
+_last_limits = (None, None, None)
+
+
+def _limits_of(config: SpindleConfig, commands) -> Limits:
+    # the node checks every block against the same two frozen objects:
+    # their limits once, not a hash of the whole configuration per block
+    # (one tuple read and written whole: safe between threads)
+    global _last_limits
+    last_config, last_commands, lim = _last_limits
+    if last_config is not config or last_commands is not commands:
+        lim = limits(config, commands)
+        _last_limits = (config, commands, lim)
+    return lim
 
 
 def check_block(config: SpindleConfig, block, commands=None
@@ -279,23 +298,24 @@ def check_block(config: SpindleConfig, block, commands=None
         At most one per quantity, the worse level first.
 
     """
-    lim = limits(config, commands)
-    t = block['t'] if isinstance(block, dict) else block.t
+    lim = _limits_of(config, commands)
     out = []
     for name, values in _peaks(block, lim):
         if not len(values):
             continue
-        k = int(np.argmax(values))
-        peak = float(values[k])
+        peak = float(values.max())
         warn, error = getattr(lim, name)
         level = ERROR if peak > error else WARN if peak > warn else OK
         if level == OK:
             continue
+        # when it happened: only for a finding (the argmax is the max's)
+        k = int(np.argmax(values))
+        t = float(block['t'][k] if isinstance(block, dict) else block.t[k])
         limit = error if level == ERROR else warn
         what, unit, scale = _QUANTITIES[name]
-        out.append(Finding(level, name, peak, limit, float(t[k]),
+        out.append(Finding(level, name, peak, limit, t,
                            f'{what} {peak * scale:.4g} {unit} at t = '
-                           f'{float(t[k]):.4f} s {_WHY[name][level - 1]} '
+                           f'{t:.4f} s {_WHY[name][level - 1]} '
                            f'(limit {limit * scale:.4g} {unit})'))
     out.sort(key=lambda f: -f.level)
     return out
