@@ -43,7 +43,8 @@ import numpy as np
 
 from .imu_encoder import stamped_copies
 from .indicator_topics import block_speed
-from .messages import joint_values, sample_times_ns
+from .messages import fill_rows, joint_values, point_bytes, \
+    sample_times_ns
 from .model import Block, SpindleConfig
 
 
@@ -190,9 +191,8 @@ class ChunkPacker:
             1, ref('mesh_force'))
         # truth's columns in its layout's order (float64 ones first), as
         # slices of a block's samples
-        runs64, runs32 = _runs(enc._truth64), _runs(enc._truth32)
-        self._truth = runs64 + runs32
-        self._truth_types = ['<f8'] * len(runs64) + ['<f4'] * len(runs32)
+        self._truth = enc._truth_runs
+        self._truth_types = enc._truth_types
 
     def add(self, block: Block, readings: np.ndarray, pulse: np.ndarray,
             config: SpindleConfig) -> list:
@@ -336,35 +336,18 @@ def _sensors():
     return SENSOR_NAMES
 
 
-def _runs(columns: Sequence[int]) -> List[slice]:
-    """Return consecutive column indices as slices (views, not copies)."""
-    runs: List[slice] = []
-    for c in columns:
-        if runs and runs[-1].stop == c:
-            runs[-1] = slice(runs[-1].start, c + 1)
-        else:
-            runs.append(slice(c, c + 1))
-    return runs
-
-
 def _rows(enc, bounds: np.ndarray, blocks, dtypes) -> np.ndarray:
     """
     Return the point rows of a chunk's clouds, (samples, point bytes).
 
     ``t`` (float64, s since the block's stamp), then per block its arrays
-    cast into place (the per-block path's ``astype``, without the copies).
+    cast into place (the per-block path's :func:`~.messages.fill_rows`).
     """
-    width = 8 + sum(np.dtype(d).itemsize * a.shape[1]
-                    for a, d in zip(blocks[0], dtypes))
+    dtypes = ['<f8', *dtypes]
+    width = point_bytes([np.zeros((1, 1)), *blocks[0]], dtypes)
     out = np.empty((int(bounds[-1]), width), np.uint8)
     for s, e, arrays in zip(bounds[:-1], bounds[1:], blocks):
-        rows = out[s:e]
-        rows[:, :8].view('<f8')[:, 0] = enc._offsets(e - s)
-        pos = 8
-        for a, dt in zip(arrays, dtypes):
-            end = pos + np.dtype(dt).itemsize * a.shape[1]
-            rows[:, pos:end].view(dt)[...] = a
-            pos = end
+        fill_rows(out[s:e], [enc._offsets(e - s)[:, None], *arrays], dtypes)
     return out
 
 

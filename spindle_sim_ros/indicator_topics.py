@@ -33,7 +33,7 @@ DiagnosticArray key-values are strings (not plottable as numbers) and
 """
 
 import struct
-from typing import Dict, Union
+from typing import Dict, Optional, Union
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Vector3Stamped
@@ -134,7 +134,8 @@ class IndicatorEncoder:
         self.topics = {(s, name): indicator_topic(s, name)
                        for s in SENSOR_NAMES for name in NAMES}
 
-    def encode(self, vibration, block: Block, config: SpindleConfig
+    def encode(self, vibration, block: Block, config: SpindleConfig,
+               accel: Optional[np.ndarray] = None
                ) -> Dict[str, Union[bytes, Vector3Stamped]]:
         """
         Return the indicator messages of one block by relative topic.
@@ -151,13 +152,18 @@ class IndicatorEncoder:
             The same block of the model (block-mean motor speed).
         config : SpindleConfig
             Configuration in force (gear teeth and radii).
+        accel : ndarray, shape (n, channels), optional
+            ``vibration``'s accelerometer fields in :attr:`fields` order
+            when the caller has them (:attr:`.messages.EncodedBlock.accel`,
+            the encoder's packed float32 values): not decoded again.
 
         """
-        points = decode_cloud(vibration)
-        # (n, channels) as a view of (channels, n): np.stack of the fields
-        # is ten times faster than column_stack, and the stream works
-        # channels-first
-        accel = np.stack([points[f] for f in self.fields]).T
+        if accel is None:
+            points = decode_cloud(vibration)
+            # (n, channels) as a view of (channels, n): np.stack of the
+            # fields is ten times faster than column_stack, and the
+            # stream works channels-first
+            accel = np.stack([points[f] for f in self.fields]).T
         return self.messages(self.stream.process(accel),
                              vibration.header.stamp, block_speed(block),
                              config)

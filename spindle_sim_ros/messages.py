@@ -40,7 +40,7 @@ import array
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cached_property
-from typing import Dict, Optional, Sequence, Tuple, Union
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -108,6 +108,12 @@ def sample_times_ns(index: Union[int, np.ndarray], rate: float) -> np.ndarray:
 
 def index_to_time(index: int, rate: float) -> Time:
     """Return the stamp of global sample ``index`` at ``rate`` Hz."""
+    if float(rate).is_integer():
+        # sample_times_ns's rounding for one index, in Python ints: the
+        # node stamps several messages per block, and the array path
+        # costs ~5 us each
+        r = int(rate)
+        return ns_to_time((2 * int(index) * 10 ** 9 + r) // (2 * r))
     return ns_to_time(int(sample_times_ns(index, rate)[0]))
 
 
@@ -147,8 +153,10 @@ class CloudLayout:
         msg.point_step = self.dtype.itemsize
         msg.row_step = self.dtype.itemsize * n
         # array('B') is the field's own type: assigned without a per-byte
-        # check
-        msg.data = array.array('B', data)
+        # check; frombytes takes bytes or a C-contiguous uint8 array alike
+        buf = array.array('B')
+        buf.frombytes(data)
+        msg.data = buf
         msg.is_dense = True
         return msg
 
@@ -160,6 +168,47 @@ class CloudLayout:
         for name, col in zip(self.dtype.names, columns):
             rec[name] = col
         return self.message(header, rec.tobytes(), n)
+
+
+def fill_rows(out: np.ndarray, arrays: Sequence[np.ndarray],
+              dtypes: Sequence[object]) -> None:
+    """
+    Write 2-D arrays side by side into point rows, each cast to its dtype.
+
+    Parameters
+    ----------
+    out : ndarray of uint8, shape (n, point bytes)
+        The rows (a cloud's data, one point per row), filled in place.
+    arrays : sequence of ndarray, each shape (n, k)
+        The fields of every point, in layout order (views are fine: each
+        is cast straight into place, no intermediate copy).
+    dtypes : sequence
+        Little-endian dtype of each array's fields.
+
+    """
+    pos = 0
+    for a, dt in zip(arrays, dtypes):
+        end = pos + np.dtype(dt).itemsize * a.shape[1]
+        out[:, pos:end].view(dt)[...] = a
+        pos = end
+
+
+def column_runs(columns: Sequence[int]) -> List[slice]:
+    """Return consecutive column indices as slices (views, not copies)."""
+    runs: List[slice] = []
+    for c in columns:
+        if runs and runs[-1].stop == c:
+            runs[-1] = slice(runs[-1].start, c + 1)
+        else:
+            runs.append(slice(c, c + 1))
+    return runs
+
+
+def point_bytes(arrays: Sequence[np.ndarray], dtypes: Sequence[object]
+                ) -> int:
+    """Return the point size of :func:`fill_rows`'s fields, bytes."""
+    return sum(np.dtype(dt).itemsize * a.shape[1]
+               for a, dt in zip(arrays, dtypes))
 
 
 def encode_cloud(header: Header, columns: Sequence[Tuple[str, np.ndarray]]
@@ -303,6 +352,10 @@ class EncodedBlock:
         The block-mean mesh force.
     imu : tuple of ImuSamples
         One entry per sensor, in :data:`SENSOR_NAMES` order.
+    accel : ndarray of float32, shape (n, 2 len(SENSOR_NAMES)), optional
+        The accelerometer fields of ``vibration``'s points (a view of its
+        packed rows: the very values it carries), sensor by sensor, x
+        then y.
 
     """
 
@@ -311,6 +364,7 @@ class EncodedBlock:
     joint_states: JointState
     mesh_force: WrenchStamped
     imu: Tuple[ImuSamples, ...]
+    accel: Optional[np.ndarray] = None
 
     def per_block(self) -> Tuple[Tuple[str, object], ...]:
         """Return ``(relative topic, message)`` of the one-per-block topics."""
@@ -362,6 +416,12 @@ class BlockEncoder:
                          if c in TRUTH_FLOAT64]
         self._truth32 = [CHANNELS.index(c) for c in CHANNELS
                          if c not in TRUTH_FLOAT64]
+        # the columns in that order as runs of adjacent channels (views
+        # of a block's samples), with the dtype of each
+        runs64, runs32 = column_runs(self._truth64), \
+            column_runs(self._truth32)
+        self._truth_runs = runs64 + runs32
+        self._truth_types = ['<f8'] * len(runs64) + ['<f4'] * len(runs32)
         self.truth_layout = CloudLayout(
             [('t', np.float64)]
             + [(CHANNELS[k], np.float64) for k in self._truth64]
@@ -389,11 +449,14 @@ class BlockEncoder:
             self._t = np.arange(n) / self.rate
         return self._t
 
-    def _slabs(self, n: int, slabs) -> bytes:
-        # one (n, bytes) array per dtype, side by side: a few numpy
-        # operations per block instead of one per field
-        return np.hstack([np.ascontiguousarray(a).view(np.uint8).reshape(n, -1)
-                          for a in slabs]).tobytes()
+    def _rows(self, n: int, arrays, dtypes) -> np.ndarray:
+        # t (float64, s since the stamp), then the arrays: one cast into
+        # place each (no per-field operations, no intermediate copies)
+        arrays = [self._offsets(n)[:, None], *arrays]
+        dtypes = ['<f8', *dtypes]
+        out = np.empty((n, point_bytes(arrays, dtypes)), np.uint8)
+        fill_rows(out, arrays, dtypes)
+        return out
 
     def vibration(self, start_index: int, readings: np.ndarray,
                   pulse: np.ndarray) -> PointCloud2:
@@ -410,12 +473,17 @@ class BlockEncoder:
             Tachometer pulse at every sample.
 
         """
+        return self._vibration(start_index, readings, pulse)[0]
+
+    def _vibration(self, start_index: int, readings: np.ndarray,
+                   pulse: np.ndarray) -> Tuple[PointCloud2, np.ndarray]:
+        # the cloud and its float32 accelerometer columns (a view of its
+        # rows: what the indicators are computed from)
         n = len(readings)
-        accel = np.column_stack((readings, pulse))
-        data = self._slabs(n, [self._offsets(n)[:, None],
-                               accel.astype('<f4')])
+        rows = self._rows(n, [readings, pulse[:, None]], ['<f4', '<f4'])
+        accel = rows[:, 8:8 + 4 * readings.shape[1]].view('<f4')
         return self.vibration_layout.message(
-            self.header(start_index, self.frame_spindle), data, n)
+            self.header(start_index, self.frame_spindle), rows, n), accel
 
     def truth(self, block: Block, resync: bool = False) -> PointCloud2:
         """
@@ -425,18 +493,18 @@ class BlockEncoder:
         at the first sample: the node resynchronised its pace there.
         """
         n = len(block)
-        slabs = [self._offsets(n)[:, None],
-                 block.data[:, self._truth64].astype('<f8'),
-                 block.data[:, self._truth32].astype('<f4')]
+        arrays = [block.data[:, c] for c in self._truth_runs]
+        dtypes = list(self._truth_types)
         layout = self.truth_layout
         if resync:
             marker = np.zeros((n, 1), np.uint8)
             marker[0] = 1
-            slabs.append(marker)
+            arrays.append(marker)
+            dtypes.append(np.uint8)
             layout = self.truth_marked_layout
         return layout.message(
             self.header(block.start_index, self.frame_spindle),
-            self._slabs(n, slabs), n)
+            self._rows(n, arrays, dtypes), n)
 
     def _follow(self, block: Block) -> None:
         # the noise streams and the Imu filter go on from the last block:
@@ -534,9 +602,10 @@ class BlockEncoder:
 
         """
         readings, pulse = self.measure(block, config)
+        vibration, accel = self._vibration(block.start_index, readings,
+                                           pulse)
         return EncodedBlock(
-            vibration=self.vibration(block.start_index, readings, pulse),
-            truth=self.truth(block, resync),
+            vibration=vibration, truth=self.truth(block, resync),
             joint_states=self.joint_states(block),
             mesh_force=self.mesh_force(block),
-            imu=self.accel(readings))
+            imu=self.accel(readings), accel=accel)

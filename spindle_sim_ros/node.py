@@ -370,7 +370,7 @@ class SpindleSimNode(Node):
             encoded = self.encoder.encode(block, self.model.config,
                                           resync=self._resync_mark)
             extra = self.indicators.encode(encoded.vibration, block,
-                                           self.model.config)
+                                           self.model.config, encoded.accel)
         except Exception as err:  # noqa: B902 - restore, report, go on
             self._restore(saved)
             self.encoder.reset()

@@ -290,7 +290,7 @@ class BagRecorder:
         # on vibration and accel/<sensor>, tacho) follows accel.* changes
         encoded = self.encoder.encode(block, model.config)
         extra = self.indicators.encode(encoded.vibration, block,
-                                       model.config)
+                                       model.config, encoded.accel)
         ns = self._messages.sample_times_ns
         t0 = int(ns(block.start_index, self.rate)[0])
         for topic, msg in encoded.per_block():

@@ -141,6 +141,28 @@ def test_constant_and_non_finite_blocks_give_finite_zeros():
     assert out['velocity_rms'][0] > 0.0
 
 
+def test_the_encoders_float32_columns_give_the_decoded_clouds_messages():
+    # the node and the recorder hand IndicatorEncoder the vibration
+    # cloud's accelerometer fields (EncodedBlock.accel) instead of
+    # decoding the cloud again: the same samples, the same bytes
+    from spindle_sim_ros.indicator_topics import IndicatorEncoder
+    from spindle_sim_ros.messages import BlockEncoder
+    from spindle_sim_ros.model import SpindleModel
+    model = SpindleModel()
+    state = model.initial_state()
+    encoder = BlockEncoder(model.config)
+    given, decoded = (IndicatorEncoder(model.config) for _ in range(2))
+    for n in (1024, 1000, 1024, 512):
+        block = model.advance(state, n)
+        encoded = encoder.encode(block)
+        assert encoded.accel.dtype == np.float32
+        assert encoded.accel.shape == (n, 4)
+        mine = given.encode(encoded.vibration, block, model.config,
+                            encoded.accel)
+        assert mine == decoded.encode(encoded.vibration, block,
+                                      model.config)
+
+
 def test_interface_rows():
     rows = interface.indicator_topics()
     assert len(rows) == len(interface.SENSOR_NAMES) * len(ind.NAMES) + 1

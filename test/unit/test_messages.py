@@ -23,7 +23,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu, PointCloud2, PointField
 from spindle_sim_ros.interface import SENSOR_NAMES
 from spindle_sim_ros.messages import BlockEncoder, EncodedBlock, \
-    ImuEncoder, sample_times_ns, VIBRATION_FIELDS
+    ImuEncoder, index_to_time, sample_times_ns, VIBRATION_FIELDS
 from spindle_sim_ros.model import SpindleConfig, SpindleModel
 from spindle_sim_ros.model.kernel import CHANNELS
 from spindle_sim_ros.model.params import all_fields, ParameterError
@@ -53,6 +53,16 @@ def test_stamps_are_exact_nanoseconds(start):
     exact = [Fraction(int(i) * 10 ** 9) / Fraction(44100.5) for i in idx]
     # within half a nanosecond (+ float64 rounding of the small offsets)
     assert max(abs(int(o) - e) for o, e in zip(odd, exact)) <= 0.5 + 1e-6
+
+
+@pytest.mark.parametrize('rate', [25600.0, 1600, 51200.0, 44100.5])
+@pytest.mark.parametrize('start', [0, 1, 25599, 12345678901, 10 ** 13 + 3])
+def test_a_single_stamp_is_the_stamp_of_the_array_path(start, rate):
+    # index_to_time's integer shortcut rounds as sample_times_ns does
+    for i in range(start, start + 40):
+        stamp = index_to_time(i, rate)
+        assert stamp.sec * 10 ** 9 + stamp.nanosec == \
+            int(sample_times_ns(i, rate)[0])
 
 
 @pytest.mark.parametrize('frame', ['', 'rb1', 'spindle2/rb2', 'x' * 37])
