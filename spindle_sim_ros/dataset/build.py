@@ -219,10 +219,16 @@ def _run_local(todo: List[RunSpec], root: str, workers: int, done,
     while pending:
         ctx = multiprocessing.get_context('spawn')
         fleets = group(pending, fleet_size, workers)
-        with ProcessPoolExecutor(max_workers=min(workers, len(fleets)),
-                                 mp_context=ctx) as pool:
+        before = set(multiprocessing.active_children())
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(fleets)),
+                                   mp_context=ctx)
+        procs = []
+        try:
             futures = {pool.submit(execute_fleet, f, root, fleet_size > 0): f
                        for f in fleets}
+            # the pool's processes (started by the submits)
+            procs = [p for p in multiprocessing.active_children()
+                     if p not in before]
             pending = []
             for fut in as_completed(futures):
                 try:
@@ -239,6 +245,56 @@ def _run_local(todo: List[RunSpec], root: str, workers: int, done,
                     continue
                 for rec in records:
                     done(rec)
+        finally:
+            close_pool(pool, procs)
+
+
+#: s a pool's processes get to exit after its last result (or a Ctrl-C)
+#: before they are killed
+POOL_GRACE = 10.0
+
+
+def close_pool(pool, procs: Sequence, grace: float = POOL_GRACE) -> None:
+    """
+    Shut a process pool down within ``grace`` seconds, whatever its state.
+
+    ``shutdown(wait=True)`` can wait for ever: a worker killed (by the
+    OOM killer, or the test that kills one) while it holds the call
+    queue's lock leaves the others blocked on that lock, and the pool's
+    manager thread joining them (seen once in CI, 2026-12-17: the build
+    hung there after every run had finished). The results are in by
+    now, so nothing of the pool is needed: it is asked to stop, and the
+    processes still there after ``grace`` are killed.
+
+    Parameters
+    ----------
+    pool : concurrent.futures.ProcessPoolExecutor
+        The pool.
+    procs : sequence of multiprocessing.Process
+        Its processes.
+    grace : float
+        s to wait for them.
+
+    """
+    from multiprocessing.connection import wait
+    pool.shutdown(wait=False, cancel_futures=True)
+    deadline = time.monotonic() + grace
+    # sentinels: readable once a process has ended (no reaping here, the
+    # manager thread joins them)
+    left = {p.sentinel: p for p in procs}
+    while left:
+        timeout = deadline - time.monotonic()
+        if timeout <= 0:
+            break
+        try:
+            ended = wait(list(left), timeout)
+        except (OSError, ValueError):  # a sentinel closed: ask the process
+            left = {s: p for s, p in left.items() if p.is_alive()}
+            break
+        for s in ended:
+            left.pop(s, None)
+    for p in left.values():
+        p.kill()
 
 
 def _lost(spec, why):

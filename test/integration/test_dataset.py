@@ -28,6 +28,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 
 import pytest
 from spindle_sim_ros.dataset.build import build
@@ -299,6 +300,28 @@ def test_a_local_worker_killed_mid_run_loses_no_run(tmp_path):
     assert [r['run_id'] for r in rows] == [r.run_id for r in runs]
     build(runs, str(tmp_path / 'b'), workers=1, progress=False)
     assert data_hashes(str(tmp_path / 'a')) == data_hashes(str(tmp_path / 'b'))
+
+
+def test_a_pool_whose_worker_never_ends_is_closed_within_its_grace():
+    # close_pool: what _run_local does with its pool once the results are
+    # in, so a worker stuck for ever (on a lock a killed worker held, as
+    # once in CI) cannot hang the build in shutdown(wait=True)
+    from concurrent.futures import ProcessPoolExecutor
+    import multiprocessing
+    from spindle_sim_ros.dataset.build import close_pool
+    before = set(multiprocessing.active_children())
+    pool = ProcessPoolExecutor(
+        max_workers=1, mp_context=multiprocessing.get_context('spawn'))
+    pool.submit(time.sleep, 120.0)
+    procs = [p for p in multiprocessing.active_children() if p not in before]
+    assert len(procs) == 1
+    start = time.monotonic()
+    close_pool(pool, procs, grace=1.0)
+    procs[0].join(5.0)
+    # the grace, then a SIGKILL (5 s: the kill and the join on a loaded
+    # machine; without it the worker sleeps its 120 s)
+    assert time.monotonic() - start < 6.0
+    assert procs[0].exitcode == -signal.SIGKILL
 
 
 def test_cli_unwritable_out_and_unreachable_scheduler_are_one_line(tmp_path):
