@@ -44,7 +44,7 @@ import numpy as np
 from .imu_encoder import stamped_copies
 from .indicator_topics import block_speed
 from .messages import fill_rows, joint_values, point_bytes, \
-    sample_times_ns
+    sample_times_ns, vibration_accel
 from .model import Block, SpindleConfig
 
 
@@ -249,7 +249,7 @@ class ChunkPacker:
         truth = _rows(enc, bounds, [[b['data'][:, c] for c in self._truth]
                                     for b in blocks], self._truth_types)
         # the indicators from the clouds' float32 samples, as the node's
-        accel = vib[:, 8:8 + 4 * readings.shape[1]].view('<f4')
+        accel = vibration_accel(vib, readings.shape[1])
         a = np.ascontiguousarray(accel.T, dtype=np.float64)
         values = rec.indicators.stream.process_blocks(a, sizes)
         imu = self._imu(readings, bounds)
@@ -343,8 +343,8 @@ def _rows(enc, bounds: np.ndarray, blocks, dtypes) -> np.ndarray:
     ``t`` (float64, s since the block's stamp), then per block its arrays
     cast into place (the per-block path's :func:`~.messages.fill_rows`).
     """
+    width = 8 + point_bytes(blocks[0], dtypes)
     dtypes = ['<f8', *dtypes]
-    width = point_bytes([np.zeros((1, 1)), *blocks[0]], dtypes)
     out = np.empty((int(bounds[-1]), width), np.uint8)
     for s, e, arrays in zip(bounds[:-1], bounds[1:], blocks):
         fill_rows(out[s:e], [enc._offsets(e - s)[:, None], *arrays], dtypes)

@@ -193,6 +193,16 @@ def fill_rows(out: np.ndarray, arrays: Sequence[np.ndarray],
         pos = end
 
 
+def vibration_accel(rows: np.ndarray, channels: int) -> np.ndarray:
+    """
+    Return the accelerometer fields of ``vibration`` point rows (a view).
+
+    The :data:`VIBRATION_FIELDS` layout: ``t`` (float64), then the
+    ``channels`` accelerometer axes (float32), shape (n, channels).
+    """
+    return rows[:, 8:8 + 4 * channels].view('<f4')
+
+
 def column_runs(columns: Sequence[int]) -> List[slice]:
     """Return consecutive column indices as slices (views, not copies)."""
     runs: List[slice] = []
@@ -481,9 +491,9 @@ class BlockEncoder:
         # rows: what the indicators are computed from)
         n = len(readings)
         rows = self._rows(n, [readings, pulse[:, None]], ['<f4', '<f4'])
-        accel = rows[:, 8:8 + 4 * readings.shape[1]].view('<f4')
         return self.vibration_layout.message(
-            self.header(start_index, self.frame_spindle), rows, n), accel
+            self.header(start_index, self.frame_spindle), rows, n), \
+            vibration_accel(rows, readings.shape[1])
 
     def truth(self, block: Block, resync: bool = False) -> PointCloud2:
         """

@@ -212,17 +212,17 @@ def build_batch(imu: Sequence[Tuple[int, Sequence[bytes]]],
     imu_order = np.arange(s * m).reshape(s, m).T.ravel()
     order = np.concatenate([imu_order[:k], np.arange(s * m, s * m + nb),
                             imu_order[k:]])
-    due = np.repeat(imu_due_ns, s)
-    imu_pubs = np.tile(np.array([pub for pub, _ in imu], np.int64), m)
+    due = np.concatenate([np.tile(imu_due_ns, s),
+                          np.full(nb, block_due_ns, np.int64)])
+    pubs = np.concatenate([
+        np.repeat(np.array([pub for pub, _ in imu], np.int64), m),
+        np.fromiter((pub for pub, _ in block), np.int64, nb)])
     structs = np.zeros((len(length), STRUCT_WORDS), np.uint64)
     structs[:, 0] = address
     structs[:, 1] = structs[:, 2] = length
     rows = np.empty((len(length), 3), np.int64)
-    rows[:, 0] = np.concatenate([due[:k], np.full(nb, block_due_ns),
-                                 due[k:]])
-    rows[:, 1] = np.concatenate([imu_pubs[:k],
-                                 np.fromiter((pub for pub, _ in block),
-                                             np.int64, nb), imu_pubs[k:]])
+    rows[:, 0] = due[order]
+    rows[:, 1] = pubs[order]
     rows[:, 2] = structs.ctypes.data + STRUCT_WORDS * 8 * order
     ends = np.array([k + nb - 1] if nb else [], np.int64)
     return Batch(rows, ends, late_limit, end_index, (keep, structs))
