@@ -161,11 +161,12 @@ def stamped_copies(template: np.ndarray, dtype: np.dtype, times_ns):
 
     """
     times_ns = np.asarray(times_ns, dtype=np.int64)
-    raw = np.tile(template, len(times_ns)).reshape(len(times_ns),
-                                                   len(template))
+    # a broadcast assignment, not np.tile (half the cost of a block's
+    # 64 copies)
+    raw = np.empty((len(times_ns), len(template)), np.uint8)
+    raw[...] = template
     rec = raw.reshape(-1).view(dtype)
-    rec['sec'] = times_ns // 10 ** 9
-    rec['nanosec'] = times_ns % 10 ** 9
+    rec['sec'], rec['nanosec'] = np.divmod(times_ns, 10 ** 9)
     return raw, rec
 
 

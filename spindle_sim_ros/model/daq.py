@@ -43,6 +43,8 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy import signal
 
+from . import daq_kernel
+
 
 def design_lowpass(rate: float, out_rate: float, attenuation_db: float = 60.0,
                    passband: float = 0.75) -> np.ndarray:
@@ -123,7 +125,8 @@ class Decimator:
 
     def reset(self) -> None:
         """Forget the history: the next input is sample 0."""
-        self._hist = np.zeros((len(self.taps) - 1, self.n_channels))
+        # channels first: every window of one channel is contiguous
+        self._hist = np.zeros((self.n_channels, len(self.taps) - 1))
         self._n_in = 0        # global index of the next input sample
         self._next_out = 0    # global input index of the next output
 
@@ -156,25 +159,37 @@ class Decimator:
                              f'{x.shape}')
         n = x.shape[0]
         length = len(self.taps)
-        buf = np.concatenate((self._hist, x)) if length > 1 else x
-        # buf[0] is global input n_in - (length - 1); the output centred
+        if length > 1:
+            # history then block, channels first
+            buf = np.empty((self.n_channels, length - 1 + n))
+            buf[:, :length - 1] = self._hist
+            buf[:, length - 1:] = x.T
+        else:
+            buf = x.T
+        # buf[:, 0] is global input n_in - (length - 1); the output centred
         # on input c needs c + delay <= last input, and its window starts
         # at buf position c - delay - (n_in - (length - 1)) = c - n_in + delay
         last = self._n_in + n - 1
         index = np.arange(self._next_out, last - self.delay + 1, self.factor,
                           dtype=np.int64)
+        y = np.empty((len(index), self.n_channels))
         if len(index):
-            # the windows start every `factor` inputs: a strided view, not
-            # a fancy-indexed copy (len(index) x channels x taps doubles,
-            # ~1 MB per block at the defaults)
             first = int(index[0]) - self._n_in + self.delay
-            windows = sliding_window_view(buf, length, axis=0)[
-                first:first + self.factor * (len(index) - 1) + 1:self.factor]
-            y = windows @ self._kernel
+            self._filter(buf, first, y)
             self._next_out = int(index[-1]) + self.factor
-        else:
-            y = np.empty((0, self.n_channels))
         if length > 1:
-            self._hist = buf[len(buf) - (length - 1):].copy()
+            # a view: the next call copies it into its own buffer
+            self._hist = buf[:, n:]
         self._n_in += n
         return index, y
+
+    def _filter(self, buf: np.ndarray, first: int, y: np.ndarray) -> None:
+        # the windows start every `factor` inputs from `first`
+        if daq_kernel.COMPILED:
+            daq_kernel.fir_decimate(buf, self._kernel, first, self.factor, y)
+            return
+        # without numba: a strided view, not a fancy-indexed copy
+        # (outputs x channels x taps doubles, ~1 MB per block)
+        windows = sliding_window_view(buf, len(self.taps), axis=1)[
+            :, first:first + self.factor * (len(y) - 1) + 1:self.factor]
+        y[...] = (windows @ self._kernel).T

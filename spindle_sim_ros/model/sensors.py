@@ -53,6 +53,8 @@ from typing import Dict, Optional, Tuple
 
 import numpy as np
 
+from . import daq_kernel
+from .kernel import CHANNELS
 from .params import SpindleConfig
 from .simulator import Block
 
@@ -62,6 +64,8 @@ from .simulator import Block
 SENSOR_NAMES: Tuple[str, ...] = ('rb1', 'rb2')
 #: bearing housing -> model channels of its x and y accelerations, m/s^2
 HOUSING_CHANNELS = {'rb1': ('rb1_ax', 'rb1_ay'), 'rb2': ('rb2_ax', 'rb2_ay')}
+#: the noise draws of a noise-free sensor: none
+_NO_NOISE = np.zeros((0, 2))
 
 
 class Accelerometer:
@@ -98,6 +102,7 @@ class Accelerometer:
         get = lambda field: getattr(a, f'{self.name}_{field}')  # noqa: E731
         self.location = get('location')
         self.channels = HOUSING_CHANNELS[self.location]
+        self._columns = tuple(CHANNELS.index(ch) for ch in self.channels)
         angle = math.radians(get('orientation'))
         c, s = math.cos(angle), math.sin(angle)
         gain = 1.0 + get('sensitivity_error')
@@ -135,17 +140,38 @@ class Accelerometer:
             Sensor x and y readings, m/s^2, clipped to the range.
 
         """
+        out = np.empty((len(block), 2))
+        self.write(block, out, 0)
+        return block.start_index + np.arange(len(block), dtype=np.int64), \
+            out
+
+    def write(self, block: Block, out: np.ndarray, col: int) -> None:
+        """
+        Write the readings of the next block into two columns of ``out``.
+
+        What :meth:`process` returns, into ``out[:, col:col + 2]`` (the
+        sensor stage's array of every sensor, without a copy per sensor).
+        """
+        noise = self.rng.standard_normal((len(block), 2)) \
+            if self.noise_density > 0.0 else _NO_NOISE
+        if self.chain is None and daq_kernel.COMPILED:
+            cx, cy = self._columns
+            daq_kernel.sense(np.ascontiguousarray(block.data), cx, cy,
+                             self.matrix, self.bias, noise, self.noise_std,
+                             self.range, out, col)
+            return
         acc = np.column_stack([block[ch] for ch in self.channels]) \
             @ self.matrix.T
         if self.chain is not None:
             acc = self.chain.mechanical(block.start_index, acc)
-        index = block.start_index + np.arange(len(block), dtype=np.int64)
-        noise = self.rng.standard_normal(acc.shape) * self.noise_std \
-            if self.noise_density > 0.0 else 0.0
-        out = np.clip(acc + self.bias + noise, -self.range, self.range)
+        acc = acc + self.bias
+        if len(noise):
+            acc = acc + noise * self.noise_std
+        result = np.clip(acc, -self.range, self.range)
         if self.chain is not None:
-            out = self.chain.electrical(index, out)
-        return index, out
+            index = block.start_index + np.arange(len(block), dtype=np.int64)
+            result = self.chain.electrical(index, result)
+        out[:, col:col + 2] = result
 
 
 class Tachometer:
@@ -176,6 +202,14 @@ class Tachometer:
 
     def process(self, block: Block) -> np.ndarray:
         """Return the pulse (1.0 high, 0.0 low) at every DAQ sample."""
+        if daq_kernel.COMPILED:
+            out = np.empty(len(block))
+            motor = self.shaft == 'motor'
+            daq_kernel.tacho(np.ascontiguousarray(block.data),
+                             CHANNELS.index('motor_angle' if motor
+                                            else 'spindle_angle'),
+                             1.0 if motor else -1.0, self.width, out)
+            return out
         return (np.mod(self.angle(block), 2.0 * math.pi) < self.width
                 ).astype(float)
 
@@ -276,8 +310,8 @@ class SensorStage:
 
         """
         readings = np.empty((len(block), 2 * len(SENSOR_NAMES)))
-        for k, (_, values) in enumerate(self.sensors.process(block).values()):
-            readings[:, 2 * k:2 * k + 2] = values
+        for k, name in enumerate(SENSOR_NAMES):
+            self.sensors.sensors[name].write(block, readings, 2 * k)
         return readings, self.sensors.tacho.process(block)
 
 
