@@ -317,8 +317,13 @@ def test_a_pool_whose_worker_never_ends_is_closed_within_its_grace():
     assert len(procs) == 1
     start = time.monotonic()
     close_pool(pool, procs, grace=1.0)
-    procs[0].join(5.0)
-    # the grace, then a SIGKILL (5 s: the kill and the join on a loaded
+    # the pool's manager thread reaps the worker too: whichever thread's
+    # waitpid loses sees no child and no code yet, so poll until the
+    # winner has set it (seen once in CI: exitcode None right after join)
+    deadline = time.monotonic() + 5.0
+    while procs[0].exitcode is None and time.monotonic() < deadline:
+        procs[0].join(0.1)
+    # the grace, then a SIGKILL (5 s: the kill and the reaping on a loaded
     # machine; without it the worker sleeps its 120 s)
     assert time.monotonic() - start < 6.0
     assert procs[0].exitcode == -signal.SIGKILL
