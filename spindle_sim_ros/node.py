@@ -320,7 +320,14 @@ class SpindleSimNode(Node):
                 what: str = 'tick failed, the block is tried again') -> None:
         self.telemetry.tick_errors += 1
         self.telemetry.last_error = why
-        self._error_log(f'{what}: {why}')
+        try:
+            self._error_log(f'{what}: {why}')
+        except Exception:  # noqa: B902 - rosout gone: a SIGINT meanwhile
+            # a signal shut the context down during the tick (what failed
+            # was a publish or this log of the shut-down context): stopping
+            # is no error, and raising would be a callback exception
+            if self.context.ok():
+                raise
 
     def _publish_failed(self, why: str) -> None:
         # the publishing thread's failures (its rows are not published
