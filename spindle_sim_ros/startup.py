@@ -22,6 +22,7 @@ the node spins until a signal stops it (exit 0).
 
 import gc
 import os
+import signal
 import sys
 from typing import Callable, List, Optional, Tuple
 
@@ -228,6 +229,10 @@ def run(factory: Callable[[], object], args: Optional[List[str]] = None,
         first = str(err).splitlines()[0] if str(err) else type(err).__name__
         print(f'{NODE_NAME}: cannot start: {first}', file=sys.stderr)
         return 1
+    # a SIGINT shuts rclpy down and raises nothing: Python's handler, to
+    # which rclpy's chains, would raise KeyboardInterrupt at the entry of
+    # the next callback the events executor calls (before any try of it)
+    signal.signal(signal.SIGINT, lambda *_: rclpy.try_shutdown())
     nodes = []
     try:
         made = factory()
