@@ -293,11 +293,12 @@ class SpindleSimNode(Node):
                         self.pacer.over_budget():
                     return  # let services and subscriptions in
         except KeyboardInterrupt:
-            # Ctrl-C while a tick runs: Python's SIGINT handler, which
-            # rclpy's chains to, raises it here, and the events executor
-            # logged it as a FATAL callback exception. Stopping is no
-            # error: the context goes down and the spin loop ends (rclpy's
-            # handler has shut it down already, unless rclpy has none)
+            # Ctrl-C while a tick runs, where Python's SIGINT handler still
+            # raises (a node spun outside startup.run, whose handler does
+            # not): the events executor logged it as a FATAL callback
+            # exception. Stopping is no error: the context goes down and
+            # the spin loop ends (rclpy's handler has shut it down already,
+            # unless rclpy has none)
             try:
                 self.context.try_shutdown()
             except Exception:  # noqa: B902 - shut down by then: fine

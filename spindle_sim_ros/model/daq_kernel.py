@@ -17,11 +17,11 @@ Compiled kernels of the sensor stage and the DAQ, once per block.
 
 An accelerometer's readings (:meth:`.sensors.Accelerometer.process`
 without a vibration chain), the tachometer's pulse and the Imu stream's
-anti-alias decimation
-(:meth:`.daq.Decimator.process`) were a dozen numpy operations each, with
-their temporaries: a quarter of the node's block cost, which on the 2-core
-test machine doubles when the block starts after the node's 36 ms sleep
-(doc/pacing.md, "Morning"). Here each is one loop over the block.
+anti-alias decimation (:meth:`.daq.Decimator.process`) were a dozen numpy
+operations each, with their temporaries: about a fifth of the node's block
+cost, which on the 2-core test machine doubles when the block starts after
+the node's 36 ms sleep (doc/pacing.md, "Morning"). Here each is one loop
+over the block.
 
 Each kernel is written once as plain Python (``*_py``, the reference twin)
 and compiled by :func:`.kernel.jit_clone` (cache, nogil, the model's

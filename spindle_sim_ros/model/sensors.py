@@ -192,23 +192,23 @@ class Tachometer:
         """Take the runtime parameters."""
         self.shaft = config.accel.tacho_shaft
         self.width = math.radians(config.accel.tacho_width)
+        # the shaft's forward angle is sign x this channel: the wheel/spindle
+        # angle runs negative in the DOF convention
+        motor = self.shaft == 'motor'
+        self._column = CHANNELS.index('motor_angle' if motor
+                                      else 'spindle_angle')
+        self._sign = 1.0 if motor else -1.0
 
     def angle(self, block: Block) -> np.ndarray:
         """Return the shaft's forward angle, rad (the spindle's is negated)."""
-        if self.shaft == 'motor':
-            return block['motor_angle']
-        # the wheel/spindle angle runs negative in the DOF convention
-        return -block['spindle_angle']
+        return self._sign * block.data[:, self._column]
 
     def process(self, block: Block) -> np.ndarray:
         """Return the pulse (1.0 high, 0.0 low) at every DAQ sample."""
         if daq_kernel.COMPILED:
             out = np.empty(len(block))
-            motor = self.shaft == 'motor'
-            daq_kernel.tacho(np.ascontiguousarray(block.data),
-                             CHANNELS.index('motor_angle' if motor
-                                            else 'spindle_angle'),
-                             1.0 if motor else -1.0, self.width, out)
+            daq_kernel.tacho(np.ascontiguousarray(block.data), self._column,
+                             self._sign, self.width, out)
             return out
         return (np.mod(self.angle(block), 2.0 * math.pi) < self.width
                 ).astype(float)
