@@ -164,9 +164,15 @@ def test_vibration_blocks_are_contiguous_at_the_daq_rate(live):
     # so one block more or less (1 in 25: 4 %) moves it by that much (a
     # median of 0.97 was seen while the slope above held 0.5 %); the
     # windows follow each other, so their mean telescopes to the span's
-    # rate, within one block over the windows used (2 % for two: a CI run
-    # printed [1.04, 1.0, 1.0, 0.96], the last window one block short),
-    # plus the lines' rounding to two decimals (0.005)
+    # rate. What each line counts is the computed samples, and at each
+    # window's edge the computation leads the wall clock by the look-ahead
+    # plus up to one block (a block is computed when the lead falls below
+    # the look-ahead, and a late tick leaves the count one block short), so
+    # each of the span's two edges may be one block off: two blocks over
+    # the windows used (4 % for two: CI runs printed [1.0, 0.96, 1.04,
+    # 1.03] and [1.0, 0.96, 1.04, 1.04]: a block short at the second
+    # window's end, a block ahead at the fourth's), plus the lines'
+    # rounding to two decimals (0.005)
     achieved = [float(m) for m in re.findall(
         r'real-time factor ([0-9.]+) \(requested', live['log'])]
     assert len(achieved) >= 4, achieved
@@ -174,7 +180,7 @@ def test_vibration_blocks_are_contiguous_at_the_daq_rate(live):
     assert all(0.9 <= a <= 1.1 for a in steady), achieved
     one_block = 1.0 / (25 * len(steady))
     assert float(np.mean(steady)) == pytest.approx(
-        1.0, abs=one_block + 0.005), achieved
+        1.0, abs=2 * one_block + 0.005), achieved
 
 
 def test_accel_streams_at_the_imu_rate_without_loss(live):
