@@ -254,6 +254,16 @@ def test_the_other_publishing_paths_keep_every_stream_whole(path,
     step = round(RATE / DEFAULTS.sensor.imu_rate_hz)
     want = 40 * NODE.block_size // step  # 40 blocks' Imu samples
     with running(overrides, topics=('truth', 'accel/rb1')) as run:
+        # the probe shares the node's one executor thread and takes one
+        # message per spin_once: on a loaded machine it takes fewer than
+        # the 3200 Imu messages a second published here, and its reader's
+        # KEEP_LAST history (5000) then drops the oldest (a CI run lost
+        # whole blocks; under two busy loops 4300-8400 of 10000-13000
+        # samples). So the node computes 41 blocks (the Imu filter's delay
+        # puts the 40th block's last samples in the 41st's encoding), then
+        # leaves the executor, and the probe takes what was published
+        run.spin(lambda: run.node.state.sample_index >= 41 * NODE.block_size)
+        run.executor.remove_node(run.node)
         run.spin(lambda: len(run.got['truth']) >= 40 and
                  len(run.got['accel/rb1']) >= want)
         assert run.node.release_path == path
