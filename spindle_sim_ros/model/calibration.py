@@ -38,6 +38,7 @@ from typing import Dict, Sequence
 import numpy as np
 import scipy.integrate
 import scipy.optimize
+import scipy.stats.qmc
 
 from .drive import load_torque, motor_torque, synchronous_speed
 from .params import SpindleConfig
@@ -150,9 +151,26 @@ def _with_fit_vector(config, x):
 
 def fit_eigenfrequencies(config: SpindleConfig,
                          targets_hz: Sequence[float] = TABLE3_HZ,
-                         starts: int = 12, seed: int = 0) -> SpindleConfig:
+                         starts: int = 5, screen: int = 512,
+                         seed: int = 0, span: float = 10.0,
+                         clearance_span: float = 3e-6) -> SpindleConfig:
     """
     Fit J11, bearing and mesh stiffness to target eigenfrequencies.
+
+    The log-frequency residuals have many local minima (two modes close in
+    frequency trade places between J11 and the mesh stiffness: from the
+    wrong start of ``test_calibration`` one local search stops at a cost of
+    2.9e-3 with F4 at 1230 Hz for 1265.7), and which one a search from a
+    random point ends in depends on rounding (12 restarts spread over the
+    whole bounds found the truth on an AVX-512 machine and missed it on a
+    Zen 3 one; half of those starts were outside the model's valid range).
+    So the search screens ``screen`` points of a scrambled Sobol sequence
+    in a box around the start and polishes the start and the ``starts``
+    best points with a bounded local least-squares search, stopping once
+    every frequency is met within 1 ppm. From three different wrong starts
+    2-3 of the 5 polishes found the exact fit (cost below 1e-20; 21-24 s a
+    fit on a 2-core machine), and from the defaults the fit to Table 3
+    gives the defaults again (to their 4 digits).
 
     Parameters
     ----------
@@ -163,9 +181,16 @@ def fit_eigenfrequencies(config: SpindleConfig,
     targets_hz : sequence of float
         Eight frequencies, Hz, the first the rigid mode (ignored).
     starts : int
-        Random restarts of the local least-squares search.
+        Screened points polished by the local search (besides the start).
+    screen : int
+        Points screened, rounded up to a power of two (Sobol balance).
     seed : int
-        Seed of the restarts' random start points.
+        Seed of the Sobol sequence's scrambling.
+    span : float
+        Factor either way on J11, the Hertz constants and the mesh
+        stiffness that bounds the screened box.
+    clearance_span : float
+        m, either way on each bearing clearance in the screened box.
 
     Returns
     -------
@@ -190,19 +215,26 @@ def fit_eigenfrequencies(config: SpindleConfig,
                       math.log(cur.mesh.stiffness_single),
                       cur.bearing.clearance_rb1 * 1e6,
                       cur.bearing.clearance_rb2 * 1e6])
-    lo = [math.log(1e-6), math.log(1e8), math.log(1e8), math.log(1e5),
-          -20.0, -20.0]
-    hi = [math.log(1.0), math.log(1e13), math.log(1e13), math.log(1e10),
-          40.0, 40.0]
-    rng = np.random.default_rng(seed)
-    best = scipy.optimize.least_squares(resid, np.clip(x_cur, lo, hi),
-                                        bounds=(lo, hi))
-    for _ in range(starts):
-        x0 = rng.uniform(lo, hi)
-        x0[4:] = rng.uniform(0.0, 10.0, 2)
+    lo = np.array([math.log(1e-6), math.log(1e8), math.log(1e8),
+                   math.log(1e5), -20.0, -20.0])
+    hi = np.array([math.log(1.0), math.log(1e13), math.log(1e13),
+                   math.log(1e10), 40.0, 40.0])
+    x_cur = np.clip(x_cur, lo, hi)
+    half = np.array([math.log(span)] * 4 + [clearance_span * 1e6] * 2)
+    box_lo, box_hi = np.maximum(x_cur - half, lo), np.minimum(x_cur + half,
+                                                              hi)
+    sobol = scipy.stats.qmc.Sobol(len(x_cur), scramble=True, seed=seed)
+    points = scipy.stats.qmc.scale(
+        sobol.random_base2(max(0, math.ceil(math.log2(max(screen, 1))))),
+        box_lo, box_hi)
+    costs = [float(np.sum(resid(p) ** 2)) for p in points]
+    best = None
+    for x0 in [x_cur] + [points[i] for i in np.argsort(costs)[:starts]]:
         res = scipy.optimize.least_squares(resid, x0, bounds=(lo, hi))
-        if res.cost < best.cost:
+        if best is None or res.cost < best.cost:
             best = res
+        if np.max(np.abs(best.fun)) < 1e-6:
+            break
     return _with_fit_vector(config, best.x)
 
 

@@ -52,7 +52,7 @@ def test_fit_recovers_modal_targets_from_a_wrong_start():
                              'bearing.hertz_constant_rb1': 3e10,
                              'mesh.stiffness_single': 8e6,
                              'mesh.stiffness_double': 8e6 * 2.59})
-    fitted = fit_eigenfrequencies(wrong, targets)  # 12 restarts
+    fitted = fit_eigenfrequencies(wrong, targets)
     got = eigenfrequencies(build_structure(fitted))
     for want, have in zip(targets[1:], got[1:]):
         # six parameters, seven targets that the truth meets exactly

@@ -80,12 +80,17 @@ def test_the_compiled_fleet_kernel_is_its_python_twin(monkeypatch):
     (out_c, x_c), (out_py, x_py) = runs
     assert np.abs(out_c[:, :, 18]).max() > 0.0  # a spall force acts
     # the compiled kernel's helpers (faults, torques) are compiled with
-    # FMA contraction, their twins are not: agreement to rounding, here
-    # 1e-12 of each signal's size (measured: below 1e-14)
+    # FMA contraction, their twins are not: agreement to rounding. The
+    # states agree to 1e-12 of their size (measured: below 1e-18). The
+    # outputs are compared at 1e-10 of each signal's size over the 3
+    # samples: an acceleration is a sum of forces that nearly cancel, so
+    # the states' rounding grows by the ratio of the largest force to the
+    # net one (measured: below 1e-14 on an AVX-512 machine, 2.7e-12 in
+    # rb1_ax with the spall on a Zen 3 one, whose LLVM code differs)
     for j in range(len(models)):
         scale = _scale(out_py[j])
         np.testing.assert_allclose(out_c[j] / scale, out_py[j] / scale,
-                                   rtol=0, atol=1e-12)
+                                   rtol=0, atol=1e-10)
         np.testing.assert_allclose(x_c[j], x_py[j], rtol=0,
                                    atol=1e-12 * np.abs(x_py[j]).max())
 
