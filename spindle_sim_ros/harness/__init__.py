@@ -29,6 +29,8 @@ other):
 - :mod:`.probe`: :class:`~.probe.StreamChecker`, a probe node that
   subscribes to the topics of :mod:`spindle_sim_ros.interface`, feeds the
   account, keeps messages on request, calls services and sets parameters;
+- :mod:`.checker_process`: a stream checker in a process of its own, for
+  a test whose own process is busy driving the node;
 - :mod:`.experiments`: the soak and overload runs;
 - :mod:`.sink`: a subscriber process that only takes the data streams.
 

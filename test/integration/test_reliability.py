@@ -27,6 +27,7 @@ forced divergence ~15 s, numerical edges ~10 s.
 import itertools
 import json
 import math
+import os
 import signal
 import subprocess
 import time
@@ -41,9 +42,11 @@ from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters, \
     SetParametersAtomically
+from spindle_sim_ros import interface
 from spindle_sim_ros.commands import MAX_CUTTING_FORCE, MAX_TORQUE
 from spindle_sim_ros.harness import Contiguity, diag_float, installed_env, \
     NodeProcess
+from spindle_sim_ros.harness.checker_process import CheckerProcess
 from spindle_sim_ros.harness.experiments import overload, soak
 from spindle_sim_ros.harness.probe import StreamChecker
 from spindle_sim_ros.model import Commands, NumericalError, ParameterError, \
@@ -56,6 +59,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 RATE = SpindleConfig().sensor.daq_rate_hz
+IMU_RATE = SpindleConfig().sensor.imu_rate_hz
 RPM = 60.0 / (2.0 * math.pi)
 
 
@@ -74,27 +78,32 @@ NODE_SIDE = ('samples', 'blocks', 'late_messages_1ms', 'overruns',
              'lag_s', 'achieved_real_time_factor')
 
 
-def assert_clean(checker, node=None):
+def assert_clean(checker, node=None, *others):
     """
     Assert every sample exactly once and every value finite.
 
     A failure names every irregular stream (not only the first) with its
     events and arrival time, the node's last counters and, with ``node``,
     the end of its log: enough to tell a DDS loss from a node bug.
+    ``others`` are summaries of checkers in other processes
+    (:class:`~spindle_sim_ros.harness.checker_process.CheckerProcess`).
     """
-    summary = checker.summary()
+    summaries = [checker.summary(), *others]
     bad = {topic: (s['missing'], s['repeated'], s['events'])
+           for summary in summaries
            for topic, s in summary['streams'].items()
            if s['missing'] or s['repeated']}
+    checked = sorted({t for summary in summaries for t in summary['streams']})
     if bad:
         last = checker.last_diagnostics() or {}
         counters = {k: last.get(k) for k in NODE_SIDE}
         log = node.text()[-2000:] if node is not None else ''
-        pytest.fail(f'irregular streams {bad}; checked '
-                    f'{sorted(summary["streams"])}; node {counters}\n{log}')
-    assert sum(summary['nonfinite'].values()) == 0, \
-        summary['nonfinite_events']
-    return summary
+        pytest.fail(f'irregular streams {bad}; checked {checked}; node '
+                    f'{counters}\n{log}')
+    for summary in summaries:
+        assert sum(summary['nonfinite'].values()) == 0, \
+            summary['nonfinite_events']
+    return summaries[0]
 
 
 # -- soak ----------------------------------------------------------------------
@@ -461,8 +470,20 @@ def _diag(checker, key):
 @pytest.mark.slow
 def test_hostile_commands_and_parameters(start):
     node = start('-p', 'real_time_factor:=1.5')
-    checker = StreamChecker()
+    # the Imu streams (3200 messages per simulated second) are checked in
+    # a process of their own: a checker in this one shares its GIL, CPU
+    # and collections with hypothesis and the command floods, and two
+    # fresh-clone CI runs on a 2-core Zen 3 machine reported 2400-3700 Imu
+    # samples missing in gaps 4-6 s into the stream (the node counted no
+    # failed publish); the rest, at 25 Hz, stay here with the commands
+    imu = [t.name for t in interface.topics(publish_clock=False)
+           if t.type == 'sensor_msgs/msg/Imu']
+    streams = CheckerProcess(imu + ['vibration'], os.environ)
+    checker = StreamChecker(topics=[
+        t.name for t in interface.topics(publish_clock=False)
+        if t.name not in imu])
     try:
+        streams.wait_ready(60.0)
         assert checker.wait_for_data(60.0)
         hostile = Hostile(checker)
         checker.spin(10.0, until=lambda: hostile.pub_cut.
@@ -548,10 +569,16 @@ def test_hostile_commands_and_parameters(start):
 
         # every sample of every stream exactly once, every value finite
         assert node.alive()
-        assert_clean(checker, node)
+        summary = streams.finish()
+        assert sorted(summary['streams']) == sorted(imu + ['vibration'])
+        # it took the whole run (about a minute), not a few messages
+        assert min(summary['streams'][t]['samples'] for t in imu) > \
+            10 * IMU_RATE, summary['streams']
+        assert_clean(checker, node, summary)
         code, _ = node.stop(signal.SIGINT)
         assert code == 0
     finally:
+        streams.kill()
         if node.alive():
             node.stop(signal.SIGKILL)
         checker.close()
