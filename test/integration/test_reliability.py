@@ -621,8 +621,12 @@ def test_overload_reported_caught_up_and_resynchronised(sim_exe, tmp_path):
     exe, env = sim_exe
     # phase 1 may not resynchronise (max_lag 60 s); phase 2 must (2 s). The
     # node runs at nice 19 so that two busy loops per core starve it on any
-    # machine; every busy loop ends by itself after its time
-    res = overload(load_seconds=10.0, nice=19, catch_up_bound=30.0,
+    # machine; every busy loop ends by itself after its time. The catch-up
+    # is rate-limited to 1.5 x (issue 14): a lag of L s takes 2 L s at best,
+    # and the 10 s of load leave L of about 9.3 s (20.6 s to catch up, seen
+    # alone on a 2-core Zen 3 machine; one CI run there did not within the
+    # 30 s allowed until then). 45 s allows a catch-up at 1.26 x
+    res = overload(load_seconds=10.0, nice=19, catch_up_bound=45.0,
                    max_lag=2.0, resync_load_seconds=6.0, env=env, exe=exe,
                    ros_args=['-p', 'max_lag:=60.0'],
                    log=str(tmp_path / 'overload.log'))
