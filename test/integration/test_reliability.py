@@ -625,7 +625,7 @@ def test_overload_reported_caught_up_and_resynchronised(sim_exe, tmp_path):
     # is rate-limited to 1.5 x (issue 14): a lag of L s takes 2 L s at best,
     # and the 10 s of load leave L of about 9.3 s (20.6 s to catch up, seen
     # alone on a 2-core Zen 3 machine; one CI run there did not within the
-    # 30 s allowed until then). 45 s allows a catch-up at 1.26 x
+    # 30 s allowed until then). 45 s allows a catch-up at 1.2 x
     res = overload(load_seconds=10.0, nice=19, catch_up_bound=45.0,
                    max_lag=2.0, resync_load_seconds=6.0, env=env, exe=exe,
                    ros_args=['-p', 'max_lag:=60.0'],
