@@ -17,9 +17,9 @@ A :class:`~.probe.StreamChecker` in a process of its own.
 
 A checker in the process that also drives the node (a hypothesis run that
 sends thousands of commands and parameter sets, with a heap of a whole test
-session) shares that process's GIL, garbage collections and CPU: when it
-falls behind, the DDS writer histories of a catch-up burst overflow and
-the losses it reports are its own. In a process of its own it only takes
+session) shares that process's GIL, garbage collections and CPU, so a
+loss it reports may be its own (suspected, not proven, for the Imu gaps
+the hostile-input test saw in CI). In a process of its own it only takes
 and checks messages::
 
     python -m spindle_sim_ros.harness.checker_process [--ns NS] TOPIC...
@@ -32,16 +32,14 @@ the summary of :meth:`~.probe.StreamChecker.summary` as one JSON line.
 
 import argparse
 import json
-import os
 import select
 import subprocess
 import sys
 from typing import Mapping, Optional, Sequence
 
-__all__ = ['CheckerProcess']
+from .process import _prepend, ROOT
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(
-    os.path.abspath(__file__))))
+__all__ = ['CheckerProcess']
 
 
 class CheckerProcess:
@@ -63,8 +61,7 @@ class CheckerProcess:
     def __init__(self, topics: Sequence[str], env: Mapping[str, str],
                  namespace: str = ''):
         env = dict(env)
-        env['PYTHONPATH'] = os.pathsep.join(
-            p for p in (ROOT, env.get('PYTHONPATH', '')) if p)
+        _prepend(env, 'PYTHONPATH', ROOT)
         self.proc = subprocess.Popen(
             [sys.executable, '-m', 'spindle_sim_ros.harness.checker_process',
              '--ns', namespace, *topics],

@@ -48,7 +48,7 @@ from spindle_sim_ros.harness import Contiguity, diag_float, installed_env, \
     NodeProcess
 from spindle_sim_ros.harness.checker_process import CheckerProcess
 from spindle_sim_ros.harness.experiments import overload, soak
-from spindle_sim_ros.harness.probe import StreamChecker
+from spindle_sim_ros.harness.probe import IMU, StreamChecker
 from spindle_sim_ros.model import Commands, NumericalError, ParameterError, \
     SpindleConfig, SpindleModel
 from spindle_sim_ros.model import kernel
@@ -477,7 +477,7 @@ def test_hostile_commands_and_parameters(start):
     # samples missing in gaps 4-6 s into the stream (the node counted no
     # failed publish); the rest, at 25 Hz, stay here with the commands
     imu = [t.name for t in interface.topics(publish_clock=False)
-           if t.type == 'sensor_msgs/msg/Imu']
+           if t.type == IMU]
     streams = CheckerProcess(imu + ['vibration'], os.environ)
     checker = StreamChecker(topics=[
         t.name for t in interface.topics(publish_clock=False)
