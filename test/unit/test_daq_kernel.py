@@ -224,3 +224,96 @@ def test_a_block_view_is_read_as_its_values():
     b.measure(blocks[0])
     np.testing.assert_array_equal(a.measure(view)[0],
                                   b.measure(blocks[1])[0])
+
+
+def indicator_run(monkeypatch, blocks, compiled):
+    """Return one IndicatorStream's indicators of ``blocks``, in order."""
+    from spindle_sim_ros.indicators import IndicatorStream
+    stream = IndicatorStream(RATE, blocks[0].shape[1])
+    if compiled:
+        return [stream.process(b) for b in blocks]
+    return numpy_path(monkeypatch, lambda: [stream.process(b)
+                                            for b in blocks])
+
+
+def test_the_compiled_indicators_are_the_numpy_paths(monkeypatch):
+    # the node's input: the vibration cloud's float32 columns, a strided
+    # view of its point rows, over a run-up with a bearing fault
+    from spindle_sim_ros.messages import BlockEncoder
+    config = SpindleConfig().replace(**{'accel.rb1_noise_density': 1e-3})
+    enc = BlockEncoder(config)
+    accel = [enc.encode(b).accel for b in model_blocks(6)]
+    assert not accel[0].flags.c_contiguous and accel[0].dtype == np.float32
+    # hand-made: a constant block, one with a NaN, one with an inf, then
+    # blocks after them (the filter restarts from rest in both paths)
+    rng = np.random.default_rng(11)
+    made = [rng.normal(0.0, 3.0, (700, 3)) for _ in range(6)]
+    made[1][:] = 0.25
+    made[2][100, 1] = np.nan
+    made[4][5, 0] = np.inf
+    for blocks in (accel, made):
+        got = indicator_run(monkeypatch, blocks, compiled=True)
+        ref = indicator_run(monkeypatch, blocks, compiled=False)
+        for g, r in zip(got, ref):
+            assert g.keys() == r.keys()
+            for name in r:
+                assert np.all(np.isfinite(g[name])), name
+                # sums in another order (numpy's pairwise, the loop's
+                # sequential), the filter in the same: ~1e-15 apart
+                np.testing.assert_allclose(g[name], r[name], rtol=1e-12,
+                                           atol=1e-300, err_msg=name)
+    # the bad blocks gave zeros where the numpy path does (NaN, inf)
+    got = indicator_run(monkeypatch, made, compiled=True)
+    assert got[1]['crest_factor'].tolist() == [0.0, 0.0, 0.0]
+    assert got[2]['accel_rms'][1] == 0.0 and got[2]['accel_rms'][0] > 1.0
+    assert got[3]['velocity_rms'][1] > 0.0   # restarted, not stuck at NaN
+
+
+def test_block_indicators_and_its_twin_agree():
+    from spindle_sim_ros.indicators import MIN_VARIANCE, velocity_filter
+    sos = velocity_filter(RATE)
+    rng = np.random.default_rng(12)
+    a = rng.normal(0.0, 2.0, (500, 4)).astype(np.float32)
+    a[:, 3] = 1.5   # a constant channel: crest factor and kurtosis 0
+    outs, states = [], []
+    for fn in (daq_kernel.block_indicators, daq_kernel.block_indicators_py):
+        zi = np.zeros((sos.shape[0], 4, 2))
+        out = np.full((5, 4), np.nan)
+        assert fn(a, sos, zi, MIN_VARIANCE, out)
+        outs.append(out)
+        states.append(zi)
+    # the twin has no fast-math flags either: the same operations
+    np.testing.assert_allclose(outs[0], outs[1], rtol=1e-13, atol=0)
+    np.testing.assert_allclose(states[0], states[1], rtol=1e-13, atol=0)
+    assert outs[0][2, 3] == 0.0 and outs[0][3, 3] == 0.0
+    assert outs[0][3, 0] == pytest.approx(3.0, abs=0.5)  # Gaussian
+    bad = a.copy()
+    bad[9, 2] = np.nan
+    zi = np.zeros((sos.shape[0], 4, 2))
+    out = np.empty((5, 4))
+    assert not daq_kernel.block_indicators(bad, sos, zi, MIN_VARIANCE, out)
+    assert out[:, 2].tolist() == [0.0] * 5 and np.all(out[:, :2] > 0.0)
+
+
+def test_block_peaks_are_the_numpy_peaks_to_the_bit(monkeypatch):
+    from spindle_sim_ros.model.plausibility import (
+        _limits_of, _PEAK_COLUMNS, _peaks, check_block)
+    config = SpindleConfig()
+    blocks = model_blocks(8)
+    lim = _limits_of(config, None)
+    stiffness = np.array([np.asarray(k, float) for k in lim.stiffness])
+    nan_block = blocks[-1].data.copy()
+    nan_block[17, kernel.CHANNELS.index('rb2_y')] = np.nan
+    for data in [b.data for b in blocks] + [nan_block]:
+        ref = np.array([v.max() for _, v in _peaks(
+            Block(0, RATE, data), lim)])
+        for fn in (daq_kernel.block_peaks, daq_kernel.block_peaks_py):
+            out = np.empty(5)
+            fn(data, _PEAK_COLUMNS, stiffness, out)
+            np.testing.assert_array_equal(out, ref)
+    # a block over the limits: the same findings with and without it
+    hot = Block(0, RATE, blocks[-1].data * 40.0)
+    found = check_block(config, hot)
+    assert found and found == numpy_path(
+        monkeypatch, lambda: check_block(config, hot))
+    assert check_block(config, blocks[-1]) == []
