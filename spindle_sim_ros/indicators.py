@@ -56,7 +56,7 @@ from typing import Dict, List, Sequence, Tuple
 import numpy as np
 from scipy import signal
 
-from .model import daq_kernel, SpindleConfig
+from .model import SpindleConfig
 from .model.faults import shaft_frequency
 
 #: ISO 20816 (ISO 10816) velocity band, Hz
@@ -222,14 +222,6 @@ class IndicatorStream:
             non-finite result, from non-finite input, is replaced by 0).
 
         """
-        if daq_kernel.COMPILED and len(accel):
-            # one compiled pass over the block as it is (float32 cloud
-            # columns included): the numpy path's values to rounding
-            values = np.empty((len(NAMES), self._zi.shape[1]))
-            if not daq_kernel.block_indicators(accel, self.sos, self._zi,
-                                               MIN_VARIANCE, values):
-                self.reset()  # one bad block must not poison the next ones
-            return dict(zip(NAMES, values))
         a = _channels_first(accel)
         out = _indicators(a, self._velocity(a))
         if not np.all(np.isfinite(self._zi)):

@@ -49,8 +49,7 @@ from .commands import CommandInput, RateLimitedLog
 from .fault_labels import current_labels, label_array, label_speed, \
     LabelTracker
 from .indicator_topics import IndicatorEncoder
-from .model import Commands, daq_kernel, NumericalError, ParameterError, \
-    SpindleModel
+from .model import Commands, NumericalError, ParameterError, SpindleModel
 from .outgoing import Outgoing
 from .pacing import Pacer, RESYNC, WAIT
 from .qos_warnings import QosWarnings
@@ -110,7 +109,6 @@ class SpindleSimNode(Node):
         # both kernel variants now: a fault set at run time must not stall
         # the stream by loading (or compiling) the fault one
         self.model.warm_up()
-        daq_kernel.warm_up()  # and the kernels the first block runs late
         rate = self.config.sensor.daq_rate_hz
         self.encoder = messages.BlockEncoder(self.config,
                                              self.params.frame_prefix)

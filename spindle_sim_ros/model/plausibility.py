@@ -88,7 +88,6 @@ from typing import Iterable, List, Optional, Tuple
 
 import numpy as np
 
-from . import daq_kernel, kernel
 from .drive import cutting_forces, synchronous_speed
 from .params import SpindleConfig
 from .structure import build_structure
@@ -278,36 +277,6 @@ def _limits_of(config: SpindleConfig, commands) -> Limits:
     return lim
 
 
-#: block columns of daq_kernel.block_peaks, in its order
-_PEAK_COLUMNS = np.array([kernel.CHANNELS.index(name) for name in (
-    'motor_speed', 'mesh_force', 'transmission_error', 'rb1_x', 'rb1_y',
-    'rb2_x', 'rb2_y')])
-#: the quantities of daq_kernel.block_peaks, in its order (as _peaks')
-_PEAK_NAMES = ('speed', 'mesh_force', 'transmission_error', 'rb1', 'rb2')
-#: the last (limits, their stiffness as one (2, 2, 2) array)
-_last_stiffness = (None, None)
-
-
-def _below_warn(block, lim: Limits) -> bool:
-    # the usual block: every peak below its WARN limit, found by one
-    # compiled pass (the numpy path's peaks to the bit); anything else,
-    # or no compiled kernel, goes the numpy way, which says what and when
-    global _last_stiffness
-    data = getattr(block, 'data', None)  # a Block's (kernel.CHANNELS)
-    if not daq_kernel.COMPILED or not isinstance(data, np.ndarray) or \
-            data.shape[1:] != (kernel.N_CHANNELS,) or not len(data):
-        return False
-    last, stiffness = _last_stiffness
-    if last is not lim:
-        stiffness = np.array([np.asarray(k, float) for k in lim.stiffness])
-        _last_stiffness = (lim, stiffness)
-    peaks = np.empty(len(_PEAK_NAMES))
-    daq_kernel.block_peaks(data, _PEAK_COLUMNS, stiffness, peaks)
-    # NaN is not above a limit (numpy's max and the loop below agree)
-    return not any(p > getattr(lim, name)[0]
-                   for name, p in zip(_PEAK_NAMES, peaks))
-
-
 def check_block(config: SpindleConfig, block, commands=None
                 ) -> List[Finding]:
     """
@@ -330,8 +299,6 @@ def check_block(config: SpindleConfig, block, commands=None
 
     """
     lim = _limits_of(config, commands)
-    if _below_warn(block, lim):
-        return []
     out = []
     for name, values in _peaks(block, lim):
         if not len(values):
