@@ -28,8 +28,9 @@ start (:attr:`Outgoing.release_path`):
     after a stall at most 1.5 x the nominal rate (:mod:`.release`).
 ``'python'``
     the fallback when that loop is not available (no numba, no librcl
-    internals, another CDR layout): the same due times, released by the
-    Python thread of :mod:`.publish_schedule`; it says so at start.
+    internals, another CDR layout): the same due times and the same
+    catch-up limit, released by the Python thread of
+    :mod:`.publish_schedule`; it says so at start.
 ``'none'``
     ``look_ahead`` 0: every message of a block is published when it is
     computed (64 Imu messages per sensor at once at the defaults).

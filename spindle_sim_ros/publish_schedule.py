@@ -27,18 +27,30 @@ wake costs Python time, so at 1600 Hz two samples (4 messages of two
 sensors) share one, published at most ``GROUP`` early and, on an unloaded
 machine, well under 1 ms late.
 
+After a stall the backlog leaves at most :data:`~.release.CATCH_UP` times
+its nominal rate, by the rule of the compiled loop (:mod:`.release`,
+"Catch-up"): send ``i`` is released at ``max(due_i, base + (due_i -
+due_{i-1}) / CATCH_UP)``, ``base`` the previous send's release time, or
+its publication minus :data:`~.release.SLACK_NS` when that is later; on
+time the release time is the due time. Lateness is still measured
+against the due time.
+
 No rclpy import: the sends are callables, the clock injectable.
 """
 
 import collections
 import threading
 import time
-from typing import Callable, Iterable, Tuple
+from typing import Callable, Iterable, Optional, Tuple
+
+from .release import CATCH_UP, SLACK_NS
 
 #: s, sends due within this of the first due one leave in the same wake
 GROUP = 0.0007
 #: s, longest sleep while nothing is queued (stop is checked as often)
 IDLE = 0.05
+#: s, publication lateness the catch-up rule lets pass (release.SLACK_NS)
+SLACK = SLACK_NS * 1e-9
 
 
 class PublishSchedule:
@@ -77,6 +89,9 @@ class PublishSchedule:
         self.late_messages_1ms = 0
         self._queue = collections.deque()
         self._tail = float('-inf')
+        #: due time and release base of the last send called (catch-up)
+        self._prev_due: Optional[float] = None
+        self._base = float('-inf')
         self._lock = threading.Lock()
         self._wake = threading.Event()
         self._stop = False
@@ -130,9 +145,12 @@ class PublishSchedule:
         now = self.clock()
         while q:
             due = q[0][0]
-            if due > now + GROUP:
-                return due - now - GROUP
+            start = self._release_time(due)
+            if start > now + GROUP:
+                return start - now - GROUP
             _, send, limit, end_index = q.popleft()
+            self._prev_due = due
+            self._base = max(start, now - SLACK)
             lateness = now - due
             if lateness > self.max_lateness:
                 self.max_lateness = lateness
@@ -152,6 +170,12 @@ class PublishSchedule:
                 self.published_index = end_index
             now = self.clock()
         return IDLE
+
+    def _release_time(self, due: float) -> float:
+        # after a stall at most CATCH_UP x the nominal rate (module doc)
+        if self._prev_due is None:
+            return due
+        return max(due, self._base + (due - self._prev_due) / CATCH_UP)
 
     def take_max_lateness(self) -> float:
         """Return the worst lateness since the last call, s; reset it."""

@@ -16,8 +16,11 @@
 
 import time
 
+import numpy as np
+import pytest
 from spindle_sim_ros.pacing import Pacer, RUN, WAIT
-from spindle_sim_ros.publish_schedule import GROUP, PublishSchedule
+from spindle_sim_ros.publish_schedule import CATCH_UP, GROUP, \
+    PublishSchedule, SLACK
 
 
 class FakeClock:
@@ -63,19 +66,97 @@ def test_an_earlier_due_time_keeps_the_order():
 
 
 def test_late_publications_are_counted_at_publication():
+    # each case a fresh schedule: a late first send has nothing to catch
+    # up after (the next test), it leaves when the thread gets to it
     clock = FakeClock()
     sched = PublishSchedule(clock)
     sched.push([(100.0, lambda: None), (100.01, lambda: None)],
                late_limit=0.02)
+    clock.now = 100.01
+    sched.run_due()
     clock.now = 100.025  # the block end 15 ms late: within its limit
     sched.run_due()
-    assert sched.late == 0
+    assert sched.late == 0 and sched.pending() == 0
+    clock = FakeClock()
+    sched = PublishSchedule(clock)
     sched.push([(100.03, lambda: None)], late_limit=0.02)
     clock.now = 100.06  # 30 ms late
     sched.run_due()
     assert sched.late == 1
     assert abs(sched.take_max_lateness() - 0.03) < 1e-9  # float sums
     assert sched.take_max_lateness() == 0.0
+
+
+def run_stream(seconds, stall_at, stall, rate=1600.0, latency=60e-6,
+               cost=3e-6):
+    """
+    Publish two sensors' samples at ``rate`` through a fake-clock schedule.
+
+    The thread's loop by hand: each wait ends ``latency`` late, each send
+    costs ``cost``, and at ``stall_at`` the clock jumps by ``stall`` (the
+    thread lost its core). Returns (publication times, sample of each).
+    """
+    clock = FakeClock()
+    clock.now = 100.0 - 0.05
+    sched = PublishSchedule(clock)
+    log = []
+
+    def send(k):
+        def call():
+            log.append((clock.now, k))
+            clock.now += cost
+        return call
+
+    n = int(seconds * rate)
+    sched.push([(100.0 + k / rate, send(k)) for k in range(n)
+                for _ in range(2)])
+    stalled = False
+    while sched.pending():
+        wait = sched.run_due()
+        if not stalled and clock.now >= stall_at:
+            clock.now += stall
+            stalled = True
+        elif wait > 0:
+            clock.now += wait + latency
+    t, k = np.array(log).T
+    return t, k.astype(int)
+
+
+def test_after_a_stall_the_backlog_leaves_at_most_1_5_times_the_rate():
+    # the fallback's catch-up: the compiled loop's rule (test_release has
+    # the same bounds for it), so a 2 s subscriber history is not overrun
+    rate, stall_at, stall = 1600.0, 100.3, 0.2
+    t, k = run_stream(3.0, stall_at, stall, rate)
+    assert len(k) == 2 * int(3.0 * rate)
+    np.testing.assert_array_equal(k, np.repeat(np.arange(len(k) // 2), 2))
+    late = t - (100.0 + k / rate)
+    # the stall replaced a wait: the send after it was due up to a
+    # sample period plus GROUP later (1.33 ms), so the worst is 0.2 s less
+    # that at most
+    assert late.max() == pytest.approx(stall, abs=1 / rate + GROUP)
+    # any 100 ms of publications holds at most CATCH_UP x its nominal
+    # samples, plus the one SLACK burst the rule allows, one wake's group
+    # and one sample of rounding at each edge (2 sensors per sample)
+    window = 0.1
+    counts = np.searchsorted(t, t + window, side='left') - np.arange(len(t))
+    group = CATCH_UP * rate * (GROUP + 60e-6)
+    bound = 2 * (CATCH_UP * rate * window + rate * SLACK + group + 2)
+    assert counts.max() <= bound, (counts.max(), bound)
+    # ... and the stall made it that fast: the limit is what holds it
+    assert counts.max() >= 2 * 1.4 * rate * window
+    # a 2 s history (3200 samples of a sensor) spans >= 2 s / CATCH_UP
+    span = t[2 * 3200:] - t[:-2 * 3200]
+    assert span.min() >= 2.0 / CATCH_UP - SLACK - 0.002
+    # caught up: on time again 2 x the stall / (CATCH_UP - 1) later
+    back = stall_at + stall + stall * CATCH_UP / (CATCH_UP - 1) + 0.01
+    assert np.all(late[t > back] <= 0.0001)
+
+
+def test_on_time_a_stream_leaves_at_its_due_times():
+    t, k = run_stream(0.5, stall_at=1e9, stall=0.0)
+    late = t - (100.0 + k / 1600.0)
+    # within GROUP early and the wake latency (plus a send) late
+    assert late.min() >= -GROUP - 1e-9 and late.max() <= 60e-6 + 1e-5
 
 
 def test_a_failing_send_does_not_stop_the_rest():
