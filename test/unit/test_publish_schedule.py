@@ -66,8 +66,8 @@ def test_an_earlier_due_time_keeps_the_order():
 
 
 def test_late_publications_are_counted_at_publication():
-    # each case a fresh schedule: a late first send has nothing to catch
-    # up after (the next test), it leaves when the thread gets to it
+    # each case a fresh schedule, so that the catch-up rule (tested below)
+    # does not hold a send back: only the count at publication is tested
     clock = FakeClock()
     sched = PublishSchedule(clock)
     sched.push([(100.0, lambda: None), (100.01, lambda: None)],
