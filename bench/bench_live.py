@@ -86,7 +86,7 @@ def bench_indicators(blocks=20):
     block = vibration = None
     for _ in range(blocks):  # into the run-up: non-trivial samples
         block = model.advance(state, 1024, commands)
-        vibration = encoder.encode(block, config)['vibration']
+        vibration = encoder.encode(block, config).vibration
     ind = IndicatorEncoder(config)
     fields = ind.fields
     import numpy as np
@@ -114,7 +114,7 @@ def bench_publish():
     commands = Commands(motor_on=True)
     state = model.initial_state(commands)
     block = model.advance(state, 1024, commands)
-    vibration = BlockEncoder(config).encode(block, config)['vibration']
+    vibration = BlockEncoder(config).encode(block, config).vibration
     msgs = IndicatorEncoder(config).encode(vibration, block, config)
     context = rclpy.Context()
     rclpy.init(context=context)
