@@ -14,7 +14,7 @@
 # limitations under the License.
 
 """
-Benchmark of the live node's dashboard topics (issue 14).
+Cost of the dashboard indicators per block; node CPU of source trees A/B (issue 14).
 
 1. ``indicators``: cost of the condition indicators per block at the
    defaults (1024 samples, 4 channels), in this process: decoding the

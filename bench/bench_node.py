@@ -14,7 +14,7 @@
 # limitations under the License.
 
 """
-Benchmark of the ``spindle_sim`` node (issue 3 targets).
+Node CPU at real time, sustained real-time factor, soaks, fleets (issues 3, 14).
 
 Measures, each node in its own process (``python -m spindle_sim_ros.node``):
 

@@ -14,7 +14,7 @@
 # limitations under the License.
 
 """
-A subscriber that counts one spindle's vibration and Imu samples.
+A subscriber counting one spindle's vibration and Imu samples (for bench_node).
 
 Takes ``<ns>/vibration`` (reliable, depth 10) and ``<ns>/accel/rb1``,
 ``<ns>/accel/rb2`` best effort and volatile as ``qos_profile_sensor_data``

@@ -13,10 +13,10 @@
 # limitations under the License.
 
 """
-Regenerate the tables of ``doc/interface.md`` that restate the code.
+Regenerate the tables of ``doc/`` that restate the code.
 
 Each table sits between two marker comments and is rewritten from its one
-definition; the prose around it is left as it is:
+definition; the prose around it is left as it is. In ``doc/interface.md``:
 
 - ``topics``: topics, subscriptions and services, from
   :func:`spindle_sim_ros.interface.markdown_tables`;
@@ -27,21 +27,29 @@ definition; the prose around it is left as it is:
 - ``diagnostics``: the key-values of the ``diagnostics`` status, from
   :data:`spindle_sim_ros.interface.DIAGNOSTIC_KEYS`.
 
+In ``doc/development.md``:
+
+- ``benchmarks``: every script of ``bench/`` with the first line of its
+  docstring (read with :mod:`ast`, nothing imported).
+
 Usage::
 
-    python scripts/gen_docs.py            # rewrite doc/interface.md
+    python scripts/gen_docs.py            # rewrite both files
     python scripts/gen_docs.py --check    # exit 1 if a table is stale
     python scripts/gen_docs.py --stdout   # print, write nothing
 
-``test/unit/test_docs.py`` fails when the committed file is stale.
+``test/unit/test_docs.py`` fails when a committed file is stale.
 """
 
+import ast
+import glob
 import os
 import re
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DOC_PATH = os.path.join(ROOT, 'doc', 'interface.md')
+DEV_PATH = os.path.join(ROOT, 'doc', 'development.md')
 
 BEGIN = '<!-- BEGIN GENERATED {name}: scripts/gen_docs.py, do not edit -->'
 END = '<!-- END GENERATED {name} -->'
@@ -100,17 +108,36 @@ def parameters() -> str:
     return '\n'.join(parts)
 
 
+def benchmarks() -> str:
+    """Return the table of ``bench/``'s scripts and what each measures."""
+    lines = ['| script | measures |', '|---|---|']
+    for path in sorted(glob.glob(os.path.join(ROOT, 'bench', '*.py'))):
+        with open(path, encoding='utf-8') as f:
+            doc = ast.get_docstring(ast.parse(f.read())) or ''
+        if not doc.strip():
+            raise ValueError(f'{path}: no module docstring to list')
+        summary = doc.strip().splitlines()[0].replace('``', '`')
+        name = os.path.relpath(path, ROOT)
+        lines.append(f'| `{name}` | {_cell(summary)} |')
+    return '\n'.join(lines) + '\n'
+
+
 def blocks():
-    """Return ``{name: generated text}`` of every generated table."""
+    """Return ``{name: generated text}`` of doc/interface.md's tables."""
     from spindle_sim_ros import interface
     return {'topics': interface.markdown_tables(),
             'parameters': parameters(),
             'diagnostics': interface.markdown_diagnostics()}
 
 
-def render(text: str, generated=None) -> str:
+def dev_blocks():
+    """Return ``{name: generated text}`` of doc/development.md's tables."""
+    return {'benchmarks': benchmarks()}
+
+
+def render(text: str, generated=None, path: str = DOC_PATH) -> str:
     """
-    Return ``text`` with every generated block rewritten.
+    Return ``text`` (of ``path``) with every generated block rewritten.
 
     Raises
     ------
@@ -123,7 +150,7 @@ def render(text: str, generated=None) -> str:
         pattern = re.compile(re.escape(begin) + r'\n.*?' + re.escape(end),
                              re.S)
         if not pattern.search(text):
-            raise ValueError(f'{DOC_PATH}: no markers for the {name} table '
+            raise ValueError(f'{path}: no markers for the {name} table '
                              f'({begin} ... {end})')
         text = pattern.sub(lambda m: f'{begin}\n{body}{end}', text)
     return text
@@ -135,11 +162,19 @@ def generate() -> str:
         return render(f.read())
 
 
+def generate_dev() -> str:
+    """Return the text doc/development.md should have."""
+    with open(DEV_PATH, encoding='utf-8') as f:
+        return render(f.read(), dev_blocks(), DEV_PATH)
+
+
 def main(argv=None) -> int:
-    """Write, check (``--check``) or print (``--stdout``) the file; 1 if stale."""
+    """Write, check (``--check``) or print (``--stdout``) both; 1 if stale."""
     from spindle_sim_ros.generated_file import generated_file_main
-    return generated_file_main(DOC_PATH, generate, __doc__.splitlines()[1],
-                               'python scripts/gen_docs.py', argv)
+    return max(generated_file_main(path, gen, __doc__.splitlines()[1],
+                                   'python scripts/gen_docs.py', argv)
+               for path, gen in ((DOC_PATH, generate),
+                                 (DEV_PATH, generate_dev)))
 
 
 if __name__ == '__main__':

@@ -15,8 +15,8 @@
 """
 The command line of a file generated from the code (write, check, print).
 
-``scripts/gen_config.py`` and ``scripts/gen_docs.py`` each rewrite one
-committed file from its one definition; this is their shared
+``scripts/gen_config.py`` and ``scripts/gen_docs.py`` rewrite committed
+files from their one definition; this is their shared
 ``--check`` / ``--stdout`` handling, so a stale file is reported the same
 way by both.
 """

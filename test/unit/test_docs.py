@@ -52,6 +52,22 @@ def test_generated_tables_are_current():
         'doc/interface.md is stale: run python scripts/gen_docs.py')
 
 
+def test_benchmark_table_is_current_and_lists_every_script():
+    gen = _gen_docs()
+    committed = _read(gen.DEV_PATH)
+    assert committed == gen.generate_dev(), (
+        'doc/development.md is stale: run python scripts/gen_docs.py')
+    scripts = sorted(os.path.basename(p) for p in
+                     glob.glob(os.path.join(ROOT, 'bench', '*.py')))
+    assert len(scripts) > 10
+    assert [s for s in scripts if f'| `bench/{s}` |' not in committed] == []
+    # a script added without regenerating is found
+    row = next(line for line in committed.splitlines()
+               if line.startswith('| `bench/soak.py` |'))
+    stale = committed.replace(row + '\n', '')
+    assert gen.render(stale, gen.dev_blocks(), gen.DEV_PATH) == committed
+
+
 def test_a_stale_table_is_found_and_rewritten():
     # the check can fail: drop one parameter row, as if it were added to
     # the code after the last generation
