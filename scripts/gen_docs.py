@@ -145,7 +145,7 @@ def render(text: str, generated=None, path: str = DOC_PATH) -> str:
         When a block's markers are missing.
 
     """
-    for name, body in (generated or blocks()).items():
+    for name, body in (generated or TABLES[path]()).items():
         begin, end = BEGIN.format(name=name), END.format(name=name)
         pattern = re.compile(re.escape(begin) + r'\n.*?' + re.escape(end),
                              re.S)
@@ -156,25 +156,23 @@ def render(text: str, generated=None, path: str = DOC_PATH) -> str:
     return text
 
 
-def generate() -> str:
-    """Return the text doc/interface.md should have."""
-    with open(DOC_PATH, encoding='utf-8') as f:
-        return render(f.read())
+#: each generated file and the function returning its tables
+TABLES = {DOC_PATH: blocks, DEV_PATH: dev_blocks}
 
 
-def generate_dev() -> str:
-    """Return the text doc/development.md should have."""
-    with open(DEV_PATH, encoding='utf-8') as f:
-        return render(f.read(), dev_blocks(), DEV_PATH)
+def generate(path: str = DOC_PATH) -> str:
+    """Return the text the file ``path`` (one of :data:`TABLES`) should have."""
+    with open(path, encoding='utf-8') as f:
+        return render(f.read(), path=path)
 
 
 def main(argv=None) -> int:
-    """Write, check (``--check``) or print (``--stdout``) both; 1 if stale."""
+    """Write, check (``--check``) or print (``--stdout``) each; 1 if stale."""
     from spindle_sim_ros.generated_file import generated_file_main
-    return max(generated_file_main(path, gen, __doc__.splitlines()[1],
+    return max(generated_file_main(path, lambda p=path: generate(p),
+                                   __doc__.splitlines()[1],
                                    'python scripts/gen_docs.py', argv)
-               for path, gen in ((DOC_PATH, generate),
-                                 (DEV_PATH, generate_dev)))
+               for path in TABLES)
 
 
 if __name__ == '__main__':

@@ -55,7 +55,7 @@ def test_generated_tables_are_current():
 def test_benchmark_table_is_current_and_lists_every_script():
     gen = _gen_docs()
     committed = _read(gen.DEV_PATH)
-    assert committed == gen.generate_dev(), (
+    assert committed == gen.generate(gen.DEV_PATH), (
         'doc/development.md is stale: run python scripts/gen_docs.py')
     scripts = sorted(os.path.basename(p) for p in
                      glob.glob(os.path.join(ROOT, 'bench', '*.py')))
@@ -65,7 +65,7 @@ def test_benchmark_table_is_current_and_lists_every_script():
     row = next(line for line in committed.splitlines()
                if line.startswith('| `bench/soak.py` |'))
     stale = committed.replace(row + '\n', '')
-    assert gen.render(stale, gen.dev_blocks(), gen.DEV_PATH) == committed
+    assert gen.render(stale, path=gen.DEV_PATH) == committed
 
 
 def test_a_stale_table_is_found_and_rewritten():
